@@ -1,0 +1,79 @@
+//! `armhil`: the command-line front end.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+use armhil::config::{self, ModelLoadError};
+use armhil::eval;
+
+/// Exit code for bad input (config, CLI arguments, data files).
+const EXIT_BAD_INPUT: u8 = 2;
+
+#[derive(Parser)]
+#[command(name = "armhil", version, about = "Hardware-in-the-loop simulator for robot arms")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Evaluate kinematics and dynamics of a model for a list of states (JSON out on stdout).
+    Eval {
+        /// Robot description: a .toml D-H config or a .urdf file.
+        #[arg(long)]
+        model: PathBuf,
+        /// JSON array of states {q, qd, qdd, tau}, or an object with a "samples" array.
+        #[arg(long)]
+        states: PathBuf,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Eval { model, states } => run_eval(&model, &states),
+    }
+}
+
+fn bad_input(message: impl std::fmt::Display) -> ExitCode {
+    eprintln!("armhil: error: {message}");
+    ExitCode::from(EXIT_BAD_INPUT)
+}
+
+fn run_eval(model_path: &std::path::Path, states_path: &std::path::Path) -> ExitCode {
+    let description = match config::load_description(model_path) {
+        Ok(d) => d,
+        Err(e) => return bad_input(e),
+    };
+    let text = match std::fs::read_to_string(states_path) {
+        Ok(t) => t,
+        Err(e) => return bad_input(format!("{}: cannot read: {e}", states_path.display())),
+    };
+    let dof = description.dof();
+    let states = match eval::parse_states(&text, dof) {
+        Ok(s) => s,
+        Err(e) => return bad_input(format!("{}: {e}", states_path.display())),
+    };
+    let results = armhil::with_dof!(dof, N => {
+        match description.into_model::<N>() {
+            Ok(model) => eval::evaluate_all(&model, &states),
+            Err(e) => return bad_input(e.in_file(model_path)),
+        }
+    }, else return bad_input(ModelLoadError::Unsupported {
+        file: model_path.to_path_buf(),
+        what: format!("{dof} joints (armhil handles 1 to 8)"),
+    }));
+    match serde_json::to_string(&results) {
+        Ok(json) => {
+            println!("{json}");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("armhil: error: cannot serialise results: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,38 @@
+//! A validated robot description whose joint count is known only at run time.
+
+use nalgebra::Vector3;
+
+use super::FieldError;
+use crate::model::{JointModel, LinkInertia, Placement, RobotModel};
+
+/// What a loader produces: the model's parts as vectors, before the joint count is fixed.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobotDescription {
+    pub name: String,
+    pub joints: Vec<JointModel>,
+    pub links: Vec<LinkInertia>,
+    pub link_frames: Vec<Placement>,
+    pub flange: Placement,
+    pub gravity: Vector3<f64>,
+}
+
+impl RobotDescription {
+    /// Number of joints.
+    pub fn dof(&self) -> usize {
+        self.joints.len()
+    }
+
+    /// Fixes the joint count: fails unless the description has exactly `N` joints.
+    pub fn into_model<const N: usize>(self) -> Result<RobotModel<N>, FieldError> {
+        let count = self.joints.len();
+        let wrong = || FieldError::new("joints", count, format!("expected {N} revolute joints"));
+        Ok(RobotModel {
+            name: self.name,
+            joints: self.joints.try_into().map_err(|_| wrong())?,
+            links: self.links.try_into().map_err(|_| wrong())?,
+            link_frames: self.link_frames.try_into().map_err(|_| wrong())?,
+            flange: self.flange,
+            gravity: self.gravity,
+        })
+    }
+}

@@ -1,0 +1,103 @@
+//! Loading and validating robot descriptions (TOML with a D-H table, or URDF).
+//!
+//! Every number is checked at load (by the parser that reads it); an error names the file, the field and the bad value.
+
+mod description;
+mod robot_toml;
+mod urdf;
+mod validate;
+
+pub use description::RobotDescription;
+
+use std::path::{Path, PathBuf};
+
+/// Why a robot description could not be loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum ModelLoadError {
+    /// The file could not be read.
+    #[error("{file}: cannot read: {source}")]
+    Read {
+        file: PathBuf,
+        source: std::io::Error,
+    },
+    /// Syntax error, wrong type, missing or unknown key.
+    #[error("{file}: {message}")]
+    Parse { file: PathBuf, message: String },
+    /// A value is out of its valid range.
+    #[error("{file}: {field} = {value}: {reason}")]
+    Invalid {
+        file: PathBuf,
+        field: String,
+        value: String,
+        reason: String,
+    },
+    /// The description uses something armhil does not model.
+    #[error("{file}: not supported: {what}")]
+    Unsupported { file: PathBuf, what: String },
+    /// The file extension is neither `.toml` nor `.urdf`.
+    #[error("{file}: unknown model format: expected a .toml or .urdf file")]
+    UnknownFormat { file: PathBuf },
+}
+
+/// A field-level problem found by validation, before the file name is attached.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FieldError {
+    pub field: String,
+    pub value: String,
+    pub reason: String,
+}
+
+impl FieldError {
+    pub fn new(field: impl Into<String>, value: impl std::fmt::Debug, reason: impl Into<String>) -> Self {
+        FieldError {
+            field: field.into(),
+            value: format!("{value:?}"),
+            reason: reason.into(),
+        }
+    }
+
+    /// Attaches the file name.
+    pub fn in_file(self, file: &Path) -> ModelLoadError {
+        ModelLoadError::Invalid {
+            file: file.to_path_buf(),
+            field: self.field,
+            value: self.value,
+            reason: self.reason,
+        }
+    }
+}
+
+/// Loads a robot description from a `.toml` (D-H table) or `.urdf` file and validates it.
+pub fn load_description(path: &Path) -> Result<RobotDescription, ModelLoadError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ModelLoadError::Read {
+        file: path.to_path_buf(),
+        source,
+    })?;
+    let description = match path.extension().and_then(|e| e.to_str()) {
+        Some("toml") => robot_toml::parse(&text, path)?,
+        Some("urdf") | Some("xml") => urdf::parse(&text, path)?,
+        _ => {
+            return Err(ModelLoadError::UnknownFormat {
+                file: path.to_path_buf(),
+            })
+        }
+    };
+    Ok(description)
+}
+
+/// Loads a description and fixes its joint count to `N`.
+pub fn load_model<const N: usize>(path: &Path) -> Result<crate::model::RobotModel<N>, ModelLoadError> {
+    load_description(path)?
+        .into_model::<N>()
+        .map_err(|e| e.in_file(path))
+}
+
+/// Parses a robot description from TOML text (`origin` names the source in errors).
+pub fn parse_toml_description(text: &str, origin: &Path) -> Result<RobotDescription, ModelLoadError> {
+    robot_toml::parse(text, origin)
+}
+
+/// The path of the paper's IRB 120 config shipped in `configs/`.
+pub fn irb120_config_path() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/irb120.toml")
+}

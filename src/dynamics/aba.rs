@@ -1,0 +1,68 @@
+//! Articulated-body algorithm for forward dynamics.
+
+use nalgebra::Vector6;
+
+use super::kinematics::update_joint_transforms;
+use super::spatial::Motion;
+use super::{JointVector, Workspace};
+use crate::model::RobotModel;
+
+/// Forward dynamics `q̈ = M⁻¹ (τ - C q̇ - g)` (rad/s²) by Featherstone's ABA in O(N):
+/// articulated inertias `I^A_{i-1} += Xᵀ (I^A_i - U_i U_iᵀ / D_i) X` with `U_i = I^A_i s_i`,
+/// `D_i = s_iᵀ U_i + armature_i`, then `q̈_i = (u_i - U_iᵀ a'_i) / D_i` on the way out.
+pub fn aba<const N: usize>(
+    model: &RobotModel<N>,
+    ws: &mut Workspace<N>,
+    q: &JointVector<N>,
+    qd: &JointVector<N>,
+    tau: &JointVector<N>,
+) -> JointVector<N> {
+    update_joint_transforms(model, ws, q);
+    // Pass 1: velocities, velocity-product accelerations c_i and bias forces p_i.
+    for i in 0..N {
+        let x = &ws.parent_to_body[i];
+        let vj = ws.axis[i].scaled(qd[i]);
+        let v = if i == 0 {
+            vj
+        } else {
+            x.motion_to_child(&ws.velocity[i - 1]).add(&vj)
+        };
+        ws.velocity[i] = v;
+        ws.acceleration[i] = v.cross_motion(&vj); // c_i, reused as storage
+        let inertia = &ws.body_inertia[i];
+        ws.articulated[i] = inertia.to_matrix();
+        ws.bias[i] = v.cross_force(&inertia.mul_motion(&v)).to_vector();
+    }
+    // Pass 2: articulated inertias, tip to base.
+    for i in (0..N).rev() {
+        let s = ws.axis[i].to_vector();
+        let ia = ws.articulated[i];
+        let u_vec = ia * s;
+        let d = s.dot(&u_vec) + model.joints[i].armature;
+        let d_inv = 1.0 / d;
+        let u = tau[i] - s.dot(&ws.bias[i]);
+        ws.u_vec[i] = u_vec;
+        ws.d_inv[i] = d_inv;
+        ws.u_scalar[i] = u;
+        if i > 0 {
+            let ia_reduced = ia - u_vec * u_vec.transpose() * d_inv;
+            let c = ws.acceleration[i].to_vector();
+            let p_reduced = ws.bias[i] + ia_reduced * c + u_vec * (u * d_inv);
+            let x = ws.parent_to_body[i].motion_matrix_to_child();
+            let xt = x.transpose();
+            ws.articulated[i - 1] += xt * ia_reduced * x;
+            ws.bias[i - 1] += xt * p_reduced;
+        }
+    }
+    // Pass 3: accelerations, base to tip.
+    let mut qdd = JointVector::<N>::zeros();
+    let mut a_parent = Motion::new(nalgebra::Vector3::zeros(), -model.gravity);
+    for i in 0..N {
+        let a_prime: Vector6<f64> = ws.parent_to_body[i].motion_to_child(&a_parent).to_vector()
+            + ws.acceleration[i].to_vector();
+        let qdd_i = (ws.u_scalar[i] - ws.u_vec[i].dot(&a_prime)) * ws.d_inv[i];
+        qdd[i] = qdd_i;
+        a_parent = Motion::from_vector(&(a_prime + ws.axis[i].to_vector() * qdd_i));
+    }
+    qdd
+}

@@ -1,0 +1,101 @@
+//! Rigid-body dynamics as free functions over an immutable [`RobotModel`] and a preallocated
+//! [`Workspace`] (the Pinocchio/MuJoCo split of model and data). After the workspace is built,
+//! no function here allocates.
+//!
+//! Equation of motion (no friction): `τ = M(q) q̈ + C(q, q̇) q̇ + g(q)`, with `M` including the
+//! joints' armature on its diagonal.
+//!
+//! Two independent formulations are provided:
+//! - recursive (Featherstone): [`rnea`], [`crba`], [`aba`], [`gravity`], [`coriolis_matrix`];
+//! - the paper's Euler-Lagrange path (eqs. 2 and 14, M from the link Jacobians):
+//!   [`euler_lagrange`].
+
+pub mod aba;
+pub mod coriolis;
+pub mod crba;
+pub mod energy;
+pub mod euler_lagrange;
+pub mod gravity;
+pub mod jacobian;
+pub mod kinematics;
+pub mod rnea;
+pub mod spatial;
+
+pub use aba::aba;
+pub use coriolis::coriolis_matrix;
+pub use crba::crba;
+pub use energy::{kinetic_energy, potential_energy};
+pub use gravity::gravity;
+pub use jacobian::flange_jacobian;
+pub use kinematics::{flange_pose, forward_kinematics, link_frame_pose};
+pub use rnea::{nonlinear_effects, rnea};
+
+use nalgebra::{Matrix6, SMatrix, SVector, Vector6};
+use spatial::{Force, Inertia, Motion, Transform};
+
+use crate::model::RobotModel;
+
+/// Joint-space vector of an `N`-joint arm.
+pub type JointVector<const N: usize> = SVector<f64, N>;
+/// Joint-space `N x N` matrix.
+pub type JointMatrix<const N: usize> = SMatrix<f64, N, N>;
+
+/// Scratch space for every algorithm in this module, sized at compile time.
+#[derive(Clone, Debug)]
+pub struct Workspace<const N: usize> {
+    /// Link spatial inertias in body coordinates (copied from the model at construction).
+    pub(crate) body_inertia: [Inertia; N],
+    /// Pose of body `i` in body `i-1` (or the base) for the last `q`.
+    pub(crate) parent_to_body: [Transform; N],
+    /// Pose of body `i` in the base frame for the last `q`.
+    pub(crate) body_to_world: [Transform; N],
+    /// Spatial velocity of body `i`, body coordinates.
+    pub(crate) velocity: [Motion; N],
+    /// Spatial acceleration of body `i`, body coordinates.
+    pub(crate) acceleration: [Motion; N],
+    /// Spatial force transmitted to body `i` by its joint, body coordinates.
+    pub(crate) force: [Force; N],
+    /// Composite (subtree) inertia of body `i`, body coordinates.
+    pub(crate) composite: [Inertia; N],
+    /// Articulated-body inertia, body coordinates (ABA).
+    pub(crate) articulated: [Matrix6<f64>; N],
+    /// Articulated bias force, body coordinates (ABA).
+    pub(crate) bias: [Vector6<f64>; N],
+    /// `U_i = I^A_i s_i` (ABA).
+    pub(crate) u_vec: [Vector6<f64>; N],
+    /// `D_i = s_iᵀ U_i + armature_i` (ABA).
+    pub(crate) d_inv: [f64; N],
+    /// `u_i = τ_i - s_iᵀ p^A_i` (ABA).
+    pub(crate) u_scalar: [f64; N],
+    /// Joint motion subspace `s_i = (axis_i, 0)` in body coordinates.
+    pub(crate) axis: [Motion; N],
+}
+
+impl<const N: usize> Workspace<N> {
+    /// Allocates every buffer the algorithms need for `model`.
+    pub fn new(model: &RobotModel<N>) -> Self {
+        Workspace {
+            body_inertia: std::array::from_fn(|i| {
+                let l = &model.links[i];
+                Inertia::from_com(l.mass, &l.com, &l.inertia_com)
+            }),
+            parent_to_body: [Transform::default(); N],
+            body_to_world: [Transform::default(); N],
+            velocity: [Motion::ZERO; N],
+            acceleration: [Motion::ZERO; N],
+            force: [Force::ZERO; N],
+            composite: [Inertia::ZERO; N],
+            articulated: [Matrix6::zeros(); N],
+            bias: [Vector6::zeros(); N],
+            u_vec: [Vector6::zeros(); N],
+            d_inv: [0.0; N],
+            u_scalar: [0.0; N],
+            axis: std::array::from_fn(|i| Motion::new(model.joints[i].axis, nalgebra::Vector3::zeros())),
+        }
+    }
+
+    /// Pose of body `i` in the base frame after the last kinematics update.
+    pub fn body_pose(&self, i: usize) -> &Transform {
+        &self.body_to_world[i]
+    }
+}

@@ -1,0 +1,279 @@
+//! Minimal spatial (6D) algebra in the Featherstone convention, angular part first.
+//!
+//! A motion vector `(ω, v)` holds the angular velocity and the linear velocity of the
+//! body-fixed point at the frame origin; a force vector `(n, f)` holds the moment about the
+//! origin and the force. All types are `Copy` and live on the stack.
+
+use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
+
+/// Spatial motion vector `(ω, v)`: rad/s and m/s (or their time derivatives).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Motion {
+    pub ang: Vector3<f64>,
+    pub lin: Vector3<f64>,
+}
+
+/// Spatial force vector `(n, f)`: N m about the frame origin and N.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Force {
+    pub ang: Vector3<f64>,
+    pub lin: Vector3<f64>,
+}
+
+impl Motion {
+    pub const ZERO: Motion = Motion {
+        ang: Vector3::new(0.0, 0.0, 0.0),
+        lin: Vector3::new(0.0, 0.0, 0.0),
+    };
+
+    pub fn new(ang: Vector3<f64>, lin: Vector3<f64>) -> Self {
+        Self { ang, lin }
+    }
+
+    /// `self ×ₘ m = (ω × m_ω, ω × m_v + v × m_ω)`.
+    pub fn cross_motion(&self, m: &Motion) -> Motion {
+        Motion {
+            ang: self.ang.cross(&m.ang),
+            lin: self.ang.cross(&m.lin) + self.lin.cross(&m.ang),
+        }
+    }
+
+    /// `self ×* f = (ω × n + v × f, ω × f)`.
+    pub fn cross_force(&self, f: &Force) -> Force {
+        Force {
+            ang: self.ang.cross(&f.ang) + self.lin.cross(&f.lin),
+            lin: self.ang.cross(&f.lin),
+        }
+    }
+
+    /// `self · f`: power, W.
+    pub fn dot(&self, f: &Force) -> f64 {
+        self.ang.dot(&f.ang) + self.lin.dot(&f.lin)
+    }
+
+    pub fn scaled(&self, k: f64) -> Motion {
+        Motion {
+            ang: self.ang * k,
+            lin: self.lin * k,
+        }
+    }
+
+    pub fn add(&self, m: &Motion) -> Motion {
+        Motion {
+            ang: self.ang + m.ang,
+            lin: self.lin + m.lin,
+        }
+    }
+
+    pub fn to_vector(&self) -> Vector6<f64> {
+        Vector6::new(
+            self.ang.x, self.ang.y, self.ang.z, self.lin.x, self.lin.y, self.lin.z,
+        )
+    }
+
+    pub fn from_vector(v: &Vector6<f64>) -> Motion {
+        Motion {
+            ang: Vector3::new(v[0], v[1], v[2]),
+            lin: Vector3::new(v[3], v[4], v[5]),
+        }
+    }
+
+    /// The 6x6 matrix of `self ×ₘ`: `[[ω]x 0; [v]x [ω]x]`.
+    pub fn cross_motion_matrix(&self) -> Matrix6<f64> {
+        let w = self.ang.cross_matrix();
+        let v = self.lin.cross_matrix();
+        blocks(&w, &Matrix3::zeros(), &v, &w)
+    }
+
+    /// The 6x6 matrix of `self ×*`: `[[ω]x [v]x; 0 [ω]x]`.
+    pub fn cross_force_matrix(&self) -> Matrix6<f64> {
+        let w = self.ang.cross_matrix();
+        let v = self.lin.cross_matrix();
+        blocks(&w, &v, &Matrix3::zeros(), &w)
+    }
+}
+
+impl Force {
+    pub const ZERO: Force = Force {
+        ang: Vector3::new(0.0, 0.0, 0.0),
+        lin: Vector3::new(0.0, 0.0, 0.0),
+    };
+
+    pub fn add(&self, f: &Force) -> Force {
+        Force {
+            ang: self.ang + f.ang,
+            lin: self.lin + f.lin,
+        }
+    }
+
+    pub fn to_vector(&self) -> Vector6<f64> {
+        Vector6::new(
+            self.ang.x, self.ang.y, self.ang.z, self.lin.x, self.lin.y, self.lin.z,
+        )
+    }
+
+    pub fn from_vector(v: &Vector6<f64>) -> Force {
+        Force {
+            ang: Vector3::new(v[0], v[1], v[2]),
+            lin: Vector3::new(v[3], v[4], v[5]),
+        }
+    }
+
+    /// The 6x6 matrix `(self ×̄*)` defined by `(f ×̄*) m = m ×* f`: `[[-[n]x -[f]x]; [-[f]x 0]]`.
+    pub fn cross_bar_matrix(&self) -> Matrix6<f64> {
+        let n = -self.ang.cross_matrix();
+        let f = -self.lin.cross_matrix();
+        blocks(&n, &f, &f, &Matrix3::zeros())
+    }
+}
+
+/// Builds `[[a b]; [c d]]` from 3x3 blocks.
+pub fn blocks(a: &Matrix3<f64>, b: &Matrix3<f64>, c: &Matrix3<f64>, d: &Matrix3<f64>) -> Matrix6<f64> {
+    let mut m = Matrix6::zeros();
+    m.fixed_view_mut::<3, 3>(0, 0).copy_from(a);
+    m.fixed_view_mut::<3, 3>(0, 3).copy_from(b);
+    m.fixed_view_mut::<3, 3>(3, 0).copy_from(c);
+    m.fixed_view_mut::<3, 3>(3, 3).copy_from(d);
+    m
+}
+
+/// Pose of frame `i` in frame `λ` used as a spatial transform: `rot` = orientation of `i` in
+/// `λ`, `pos` = origin of `i` in `λ` coordinates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Transform {
+    pub rot: Matrix3<f64>,
+    pub pos: Vector3<f64>,
+}
+
+impl Default for Transform {
+    fn default() -> Self {
+        Transform {
+            rot: Matrix3::identity(),
+            pos: Vector3::zeros(),
+        }
+    }
+}
+
+impl Transform {
+    /// Motion from parent to child coordinates: `ω_i = Rᵀ ω`, `v_i = Rᵀ (v - p × ω)`.
+    #[inline]
+    pub fn motion_to_child(&self, m: &Motion) -> Motion {
+        let rt = self.rot.transpose();
+        Motion {
+            ang: rt * m.ang,
+            lin: rt * (m.lin - self.pos.cross(&m.ang)),
+        }
+    }
+
+    /// Motion from child to parent coordinates: `ω = R ω_i`, `v = R v_i + p × ω`.
+    #[inline]
+    pub fn motion_to_parent(&self, m: &Motion) -> Motion {
+        let ang = self.rot * m.ang;
+        Motion {
+            ang,
+            lin: self.rot * m.lin + self.pos.cross(&ang),
+        }
+    }
+
+    /// Force from child to parent coordinates (`Xᵀ f`): `f = R f_i`, `n = R n_i + p × f`.
+    #[inline]
+    pub fn force_to_parent(&self, f: &Force) -> Force {
+        let lin = self.rot * f.lin;
+        Force {
+            ang: self.rot * f.ang + self.pos.cross(&lin),
+            lin,
+        }
+    }
+
+    /// `self * child`.
+    #[inline]
+    pub fn compose(&self, child: &Transform) -> Transform {
+        Transform {
+            rot: self.rot * child.rot,
+            pos: self.rot * child.pos + self.pos,
+        }
+    }
+
+    /// The 6x6 motion transform parent -> child: `X = [[Rᵀ 0]; [-Rᵀ[p]x Rᵀ]]`.
+    pub fn motion_matrix_to_child(&self) -> Matrix6<f64> {
+        let rt = self.rot.transpose();
+        blocks(&rt, &Matrix3::zeros(), &(-rt * self.pos.cross_matrix()), &rt)
+    }
+}
+
+/// Rigid-body spatial inertia about a frame origin: mass `m` (kg), first moment `h = m c`
+/// (kg m) and rotational inertia about the origin `Ī = I_c - m [c]x²` (kg m²).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Inertia {
+    pub mass: f64,
+    pub h: Vector3<f64>,
+    pub i_origin: Matrix3<f64>,
+}
+
+impl Default for Inertia {
+    fn default() -> Self {
+        Inertia::ZERO
+    }
+}
+
+impl Inertia {
+    pub const ZERO: Inertia = Inertia {
+        mass: 0.0,
+        h: Vector3::new(0.0, 0.0, 0.0),
+        i_origin: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    };
+
+    /// From mass (kg), centroid `c` (m) and the inertia about the centroid (kg m²).
+    pub fn from_com(mass: f64, com: &Vector3<f64>, inertia_com: &Matrix3<f64>) -> Inertia {
+        let cx = com.cross_matrix();
+        Inertia {
+            mass,
+            h: com * mass,
+            i_origin: inertia_com - cx * cx * mass,
+        }
+    }
+
+    /// Momentum `I v = (Ī ω + h × v, m v - h × ω)`.
+    #[inline]
+    pub fn mul_motion(&self, v: &Motion) -> Force {
+        Force {
+            ang: self.i_origin * v.ang + self.h.cross(&v.lin),
+            lin: v.lin * self.mass - self.h.cross(&v.ang),
+        }
+    }
+
+    pub fn add(&self, o: &Inertia) -> Inertia {
+        Inertia {
+            mass: self.mass + o.mass,
+            h: self.h + o.h,
+            i_origin: self.i_origin + o.i_origin,
+        }
+    }
+
+    /// The same inertia expressed in the parent frame of `x` (`Xᵀ I X`):
+    /// `h' = R h + m p`, `Ī' = R Ī Rᵀ - [p]x[Rh]x - [Rh + m p]x [p]x`.
+    #[inline]
+    pub fn to_parent(&self, x: &Transform) -> Inertia {
+        let rh = x.rot * self.h;
+        let px = x.pos.cross_matrix();
+        let h_new = rh + x.pos * self.mass;
+        Inertia {
+            mass: self.mass,
+            h: h_new,
+            i_origin: x.rot * self.i_origin * x.rot.transpose()
+                - px * rh.cross_matrix()
+                - h_new.cross_matrix() * px,
+        }
+    }
+
+    /// The 6x6 matrix `[[Ī [h]x]; [-[h]x m 1]]`.
+    pub fn to_matrix(&self) -> Matrix6<f64> {
+        let hx = self.h.cross_matrix();
+        blocks(
+            &self.i_origin,
+            &hx,
+            &(-hx),
+            &(Matrix3::identity() * self.mass),
+        )
+    }
+}

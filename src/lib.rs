@@ -1,0 +1,10 @@
+//! armhil: a hardware-in-the-loop simulator for robot arms.
+//!
+//! The crate is split into an immutable robot description ([`model`]), free functions that
+//! compute rigid-body dynamics over that description and a preallocated workspace
+//! ([`dynamics`]), and loaders that build a validated model from TOML or URDF ([`config`]).
+
+pub mod config;
+pub mod dynamics;
+pub mod eval;
+pub mod model;
