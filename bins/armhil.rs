@@ -12,7 +12,11 @@ use armhil::eval;
 const EXIT_BAD_INPUT: u8 = 2;
 
 #[derive(Parser)]
-#[command(name = "armhil", version, about = "Hardware-in-the-loop simulator for robot arms")]
+#[command(
+    name = "armhil",
+    version,
+    about = "Hardware-in-the-loop simulator for robot arms"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -58,7 +58,9 @@ pub fn parse_states(text: &str, dof: usize) -> Result<Vec<EvalState>, StatesPars
                             _ => Err(bad(format!("{x} is not a finite number"))),
                         })
                         .collect(),
-                    Some(other) => Err(bad(format!("expected an array of {dof} numbers, got {other}"))),
+                    Some(other) => Err(bad(format!(
+                        "expected an array of {dof} numbers, got {other}"
+                    ))),
                 }
             };
             Ok(EvalState {
@@ -96,7 +98,11 @@ fn rows<R: nalgebra::Dim, C: nalgebra::Dim, S: nalgebra::RawStorage<f64, R, C>>(
 }
 
 /// Evaluates every quantity for one state.
-pub fn evaluate<const N: usize>(model: &RobotModel<N>, ws: &mut Workspace<N>, s: &EvalState) -> EvalResult {
+pub fn evaluate<const N: usize>(
+    model: &RobotModel<N>,
+    ws: &mut Workspace<N>,
+    s: &EvalState,
+) -> EvalResult {
     let q = JointVector::<N>::from_column_slice(&s.q);
     let qd = JointVector::<N>::from_column_slice(&s.qd);
     let qdd = JointVector::<N>::from_column_slice(&s.qdd);
@@ -120,7 +126,10 @@ pub fn evaluate<const N: usize>(model: &RobotModel<N>, ws: &mut Workspace<N>, s:
 }
 
 /// Evaluates every state.
-pub fn evaluate_all<const N: usize>(model: &RobotModel<N>, states: &[EvalState]) -> Vec<EvalResult> {
+pub fn evaluate_all<const N: usize>(
+    model: &RobotModel<N>,
+    states: &[EvalState],
+) -> Vec<EvalResult> {
     let mut ws = Workspace::new(model);
     states.iter().map(|s| evaluate(model, &mut ws, s)).collect()
 }
@@ -130,14 +139,38 @@ pub fn evaluate_all<const N: usize>(model: &RobotModel<N>, states: &[EvalState])
 macro_rules! with_dof {
     ($dof:expr, $n:ident => $body:expr, else $fallback:expr) => {
         match $dof {
-            1 => { const $n: usize = 1; $body }
-            2 => { const $n: usize = 2; $body }
-            3 => { const $n: usize = 3; $body }
-            4 => { const $n: usize = 4; $body }
-            5 => { const $n: usize = 5; $body }
-            6 => { const $n: usize = 6; $body }
-            7 => { const $n: usize = 7; $body }
-            8 => { const $n: usize = 8; $body }
+            1 => {
+                const $n: usize = 1;
+                $body
+            }
+            2 => {
+                const $n: usize = 2;
+                $body
+            }
+            3 => {
+                const $n: usize = 3;
+                $body
+            }
+            4 => {
+                const $n: usize = 4;
+                $body
+            }
+            5 => {
+                const $n: usize = 5;
+                $body
+            }
+            6 => {
+                const $n: usize = 6;
+                $body
+            }
+            7 => {
+                const $n: usize = 7;
+                $body
+            }
+            8 => {
+                const $n: usize = 8;
+                $body
+            }
             _ => $fallback,
         }
     };

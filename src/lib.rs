@@ -8,3 +8,4 @@ pub mod config;
 pub mod dynamics;
 pub mod eval;
 pub mod model;
+pub mod rng;

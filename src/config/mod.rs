@@ -48,7 +48,11 @@ pub struct FieldError {
 }
 
 impl FieldError {
-    pub fn new(field: impl Into<String>, value: impl std::fmt::Debug, reason: impl Into<String>) -> Self {
+    pub fn new(
+        field: impl Into<String>,
+        value: impl std::fmt::Debug,
+        reason: impl Into<String>,
+    ) -> Self {
         FieldError {
             field: field.into(),
             value: format!("{value:?}"),
@@ -73,28 +77,28 @@ pub fn load_description(path: &Path) -> Result<RobotDescription, ModelLoadError>
         file: path.to_path_buf(),
         source,
     })?;
-    let description = match path.extension().and_then(|e| e.to_str()) {
-        Some("toml") => robot_toml::parse(&text, path)?,
-        Some("urdf") | Some("xml") => urdf::parse(&text, path)?,
-        _ => {
-            return Err(ModelLoadError::UnknownFormat {
-                file: path.to_path_buf(),
-            })
-        }
-    };
-    Ok(description)
+    parse_description(&text, path)
+}
+
+/// Parses description text; the format follows `path`'s extension (`.toml`, `.urdf` or
+/// `.xml`), and `path` names the source in errors.
+pub fn parse_description(text: &str, path: &Path) -> Result<RobotDescription, ModelLoadError> {
+    match path.extension().and_then(|e| e.to_str()) {
+        Some("toml") => robot_toml::parse(text, path),
+        Some("urdf") | Some("xml") => urdf::parse(text, path),
+        _ => Err(ModelLoadError::UnknownFormat {
+            file: path.to_path_buf(),
+        }),
+    }
 }
 
 /// Loads a description and fixes its joint count to `N`.
-pub fn load_model<const N: usize>(path: &Path) -> Result<crate::model::RobotModel<N>, ModelLoadError> {
+pub fn load_model<const N: usize>(
+    path: &Path,
+) -> Result<crate::model::RobotModel<N>, ModelLoadError> {
     load_description(path)?
         .into_model::<N>()
         .map_err(|e| e.in_file(path))
-}
-
-/// Parses a robot description from TOML text (`origin` names the source in errors).
-pub fn parse_toml_description(text: &str, origin: &Path) -> Result<RobotDescription, ModelLoadError> {
-    robot_toml::parse(text, origin)
 }
 
 /// The path of the paper's IRB 120 config shipped in `configs/`.

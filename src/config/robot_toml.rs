@@ -65,7 +65,11 @@ struct FrictionToml {
 fn vector3(field: String, values: &[f64]) -> Result<Vector3<f64>, FieldError> {
     match values {
         [x, y, z] => Ok(Vector3::new(*x, *y, *z)),
-        _ => Err(FieldError::new(field, values, "expected an array of 3 numbers")),
+        _ => Err(FieldError::new(
+            field,
+            values,
+            "expected an array of 3 numbers",
+        )),
     }
 }
 

@@ -47,7 +47,9 @@ fn is_moving(joint: &urdf_rs::Joint) -> bool {
 fn link_inertia(link: &urdf_rs::Link) -> LinkInertia {
     let i = &link.inertial.inertia;
     let frame = Placement::from_xyz_rpy(link.inertial.origin.xyz.0, link.inertial.origin.rpy.0);
-    let local = Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
+    let local = Matrix3::new(
+        i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
+    );
     LinkInertia {
         mass: link.inertial.mass.value,
         com: Vector3::zeros(),
@@ -62,7 +64,9 @@ fn check_link(link: &urdf_rs::Link) -> Result<(), FieldError> {
     validate::non_negative(&field("mass"), link.inertial.mass.value)?;
     validate::all_finite(&field("origin.xyz"), &link.inertial.origin.xyz.0)?;
     validate::all_finite(&field("origin.rpy"), &link.inertial.origin.rpy.0)?;
-    let inertia = Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
+    let inertia = Matrix3::new(
+        i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
+    );
     let all_zero = inertia.iter().all(|v| *v == 0.0) && link.inertial.mass.value == 0.0;
     if !all_zero {
         validate::inertia_tensor(&field("inertia"), &inertia)?;
@@ -75,7 +79,11 @@ fn joint_model(joint: &urdf_rs::Joint, placement: Placement) -> Result<JointMode
     let axis = Vector3::from(joint.axis.xyz.0);
     validate::all_finite(&field("axis"), &joint.axis.xyz.0)?;
     if axis.norm() < 1e-12 {
-        return Err(FieldError::new(field("axis"), joint.axis.xyz.0, "must be a non-zero vector"));
+        return Err(FieldError::new(
+            field("axis"),
+            joint.axis.xyz.0,
+            "must be a non-zero vector",
+        ));
     }
     let limit = &joint.limit;
     let position_limits = match joint.joint_type {
@@ -115,7 +123,10 @@ fn joint_placement(joint: &urdf_rs::Joint) -> Result<Placement, FieldError> {
     let field = |name: &str| format!("joint '{}'.origin.{name}", joint.name);
     validate::all_finite(&field("xyz"), &joint.origin.xyz.0)?;
     validate::all_finite(&field("rpy"), &joint.origin.rpy.0)?;
-    Ok(Placement::from_xyz_rpy(joint.origin.xyz.0, joint.origin.rpy.0))
+    Ok(Placement::from_xyz_rpy(
+        joint.origin.xyz.0,
+        joint.origin.rpy.0,
+    ))
 }
 
 /// Result of walking the tree.
@@ -158,7 +169,10 @@ fn walk(
     chain: &mut Chain,
 ) -> Result<(), ModelLoadError> {
     let link = tree.links.get(link_name).ok_or_else(|| {
-        unsupported(file, format!("a joint names link '{link_name}', which is not defined"))
+        unsupported(
+            file,
+            format!("a joint names link '{link_name}', which is not defined"),
+        )
     })?;
     check_link(link).map_err(|e| e.in_file(file))?;
     chain.lump(link, &pose);
@@ -177,7 +191,8 @@ fn walk(
         let leaf_pose = pose.compose(&joint_placement(leaf).map_err(|e| e.in_file(file))?);
         let before = chain.links.len();
         walk(tree, file, &leaf.child.link, leaf_pose, chain)?;
-        if chain.flange.is_none() && before == chain.links.len() && before > 0 && onward.is_empty() {
+        if chain.flange.is_none() && before == chain.links.len() && before > 0 && onward.is_empty()
+        {
             chain.flange = Some(deepest_leaf(tree, &leaf.child.link, leaf_pose));
         }
     }
@@ -201,7 +216,10 @@ fn walk(
         }
         ref other => Err(unsupported(
             file,
-            format!("joint '{}' is {other:?}; only revolute and continuous joints are modelled", next.name),
+            format!(
+                "joint '{}' is {other:?}; only revolute and continuous joints are modelled",
+                next.name
+            ),
         )),
     }
 }
@@ -229,7 +247,10 @@ pub(super) fn parse(text: &str, file: &Path) -> Result<RobotDescription, ModelLo
     }
     let mut children: HashMap<&str, Vec<&urdf_rs::Joint>> = HashMap::new();
     for joint in &robot.joints {
-        children.entry(joint.parent.link.as_str()).or_default().push(joint);
+        children
+            .entry(joint.parent.link.as_str())
+            .or_default()
+            .push(joint);
     }
     let child_links: std::collections::HashSet<&str> =
         robot.joints.iter().map(|j| j.child.link.as_str()).collect();

@@ -39,14 +39,22 @@ pub(super) fn all_finite(field: &str, values: &[f64]) -> Result<(), FieldError> 
     if values.iter().all(|v| v.is_finite()) {
         Ok(())
     } else {
-        Err(FieldError::new(field, values, "every element must be a finite number"))
+        Err(FieldError::new(
+            field,
+            values,
+            "every element must be a finite number",
+        ))
     }
 }
 
 /// `[lower, upper]` with `lower < upper`; infinite bounds allowed (a continuous joint).
 pub(super) fn limits(field: &str, lower: f64, upper: f64) -> Result<(), FieldError> {
     if lower.is_nan() || upper.is_nan() || lower >= upper {
-        Err(FieldError::new(field, [lower, upper], "must be [lower, upper] with lower < upper"))
+        Err(FieldError::new(
+            field,
+            [lower, upper],
+            "must be [lower, upper] with lower < upper",
+        ))
     } else {
         Ok(())
     }
@@ -55,9 +63,15 @@ pub(super) fn limits(field: &str, lower: f64, upper: f64) -> Result<(), FieldErr
 /// A physical inertia tensor about the centroid: finite, symmetric, positive definite, and
 /// its principal moments satisfy the triangle inequality `I_a + I_b >= I_c`.
 pub(super) fn inertia_tensor(field: &str, inertia: &Matrix3<f64>) -> Result<(), FieldError> {
-    let rows: Vec<Vec<f64>> = (0..3).map(|r| (0..3).map(|c| inertia[(r, c)]).collect()).collect();
+    let rows: Vec<Vec<f64>> = (0..3)
+        .map(|r| (0..3).map(|c| inertia[(r, c)]).collect())
+        .collect();
     if inertia.iter().any(|v| !v.is_finite()) {
-        return Err(FieldError::new(field, rows, "every element must be a finite number"));
+        return Err(FieldError::new(
+            field,
+            rows,
+            "every element must be a finite number",
+        ));
     }
     let scale = inertia.abs().max().max(f64::MIN_POSITIVE);
     if (inertia - inertia.transpose()).abs().max() > 1e-9 * scale {
@@ -68,7 +82,10 @@ pub(super) fn inertia_tensor(field: &str, inertia: &Matrix3<f64>) -> Result<(), 
         return Err(FieldError::new(
             field,
             rows,
-            format!("must be positive definite (principal moments {:?})", moments.as_slice()),
+            format!(
+                "must be positive definite (principal moments {:?})",
+                moments.as_slice()
+            ),
         ));
     }
     let tolerance = 1e-9 * moments.sum();

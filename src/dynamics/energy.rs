@@ -18,7 +18,9 @@ pub fn kinetic_energy<const N: usize>(
         let v = if i == 0 {
             vj
         } else {
-            ws.parent_to_body[i].motion_to_child(&ws.velocity[i - 1]).add(&vj)
+            ws.parent_to_body[i]
+                .motion_to_child(&ws.velocity[i - 1])
+                .add(&vj)
         };
         ws.velocity[i] = v;
         energy += 0.5 * v.dot(&ws.body_inertia[i].mul_motion(&v))

@@ -129,7 +129,10 @@ pub fn mass_matrix_derivatives<const N: usize>(
             let mass = model.links[i].mass;
             let djt_term = djt.transpose() * jt * mass;
             let djr_term = djr.transpose() * iw * jr;
-            *dm_k += djt_term + djt_term.transpose() + djr_term + djr_term.transpose()
+            *dm_k += djt_term
+                + djt_term.transpose()
+                + djr_term
+                + djr_term.transpose()
                 + jr.transpose() * diw * jr;
         }
     }

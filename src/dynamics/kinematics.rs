@@ -6,14 +6,25 @@ use super::spatial::Transform;
 use super::{JointVector, Workspace};
 use crate::model::{rotation_about_axis, Placement, RobotModel};
 
-/// Joint rotation `R(axis, q)`, with the common z-axis case written out.
+/// `P R(axis, q)`: the joint placement's rotation times the joint rotation, with the common
+/// z-axis case written out (`[c p₀ + s p₁, c p₁ - s p₀, p₂]` on the columns `p_k` of `P`).
 #[inline]
-fn joint_rotation(axis: &nalgebra::Vector3<f64>, q: f64) -> Matrix3<f64> {
+fn rotate_by_joint(
+    placement: &Matrix3<f64>,
+    axis: &nalgebra::Vector3<f64>,
+    q: f64,
+) -> Matrix3<f64> {
     if axis.x == 0.0 && axis.y == 0.0 && axis.z == 1.0 {
         let (s, c) = q.sin_cos();
-        Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+        let p0 = placement.column(0);
+        let p1 = placement.column(1);
+        Matrix3::from_columns(&[
+            p0 * c + p1 * s,
+            p1 * c - p0 * s,
+            placement.column(2).into_owned(),
+        ])
     } else {
-        rotation_about_axis(axis, q)
+        placement * rotation_about_axis(axis, q)
     }
 }
 
@@ -27,7 +38,7 @@ pub(crate) fn update_joint_transforms<const N: usize>(
     for i in 0..N {
         let joint = &model.joints[i];
         ws.parent_to_body[i] = Transform {
-            rot: joint.placement.rotation * joint_rotation(&joint.axis, q[i]),
+            rot: rotate_by_joint(&joint.placement.rotation, &joint.axis, q[i]),
             pos: joint.placement.translation,
         };
     }
@@ -63,7 +74,11 @@ fn apply(t: &Transform, p: &Placement) -> Placement {
 
 /// Pose of link frame `i` (the model's reported frame, e.g. D-H frame `i`) in the base frame,
 /// from the last [`forward_kinematics`].
-pub fn link_frame_pose<const N: usize>(model: &RobotModel<N>, ws: &Workspace<N>, i: usize) -> Placement {
+pub fn link_frame_pose<const N: usize>(
+    model: &RobotModel<N>,
+    ws: &Workspace<N>,
+    i: usize,
+) -> Placement {
     apply(&ws.body_to_world[i], &model.link_frames[i])
 }
 

@@ -90,7 +90,9 @@ impl<const N: usize> Workspace<N> {
             u_vec: [Vector6::zeros(); N],
             d_inv: [0.0; N],
             u_scalar: [0.0; N],
-            axis: std::array::from_fn(|i| Motion::new(model.joints[i].axis, nalgebra::Vector3::zeros())),
+            axis: std::array::from_fn(|i| {
+                Motion::new(model.joints[i].axis, nalgebra::Vector3::zeros())
+            }),
         }
     }
 

@@ -26,11 +26,13 @@ impl Motion {
         lin: Vector3::new(0.0, 0.0, 0.0),
     };
 
+    #[inline]
     pub fn new(ang: Vector3<f64>, lin: Vector3<f64>) -> Self {
         Self { ang, lin }
     }
 
     /// `self ×ₘ m = (ω × m_ω, ω × m_v + v × m_ω)`.
+    #[inline]
     pub fn cross_motion(&self, m: &Motion) -> Motion {
         Motion {
             ang: self.ang.cross(&m.ang),
@@ -39,6 +41,7 @@ impl Motion {
     }
 
     /// `self ×* f = (ω × n + v × f, ω × f)`.
+    #[inline]
     pub fn cross_force(&self, f: &Force) -> Force {
         Force {
             ang: self.ang.cross(&f.ang) + self.lin.cross(&f.lin),
@@ -47,10 +50,12 @@ impl Motion {
     }
 
     /// `self · f`: power, W.
+    #[inline]
     pub fn dot(&self, f: &Force) -> f64 {
         self.ang.dot(&f.ang) + self.lin.dot(&f.lin)
     }
 
+    #[inline]
     pub fn scaled(&self, k: f64) -> Motion {
         Motion {
             ang: self.ang * k,
@@ -58,6 +63,7 @@ impl Motion {
         }
     }
 
+    #[inline]
     pub fn add(&self, m: &Motion) -> Motion {
         Motion {
             ang: self.ang + m.ang,
@@ -65,12 +71,14 @@ impl Motion {
         }
     }
 
+    #[inline]
     pub fn to_vector(&self) -> Vector6<f64> {
         Vector6::new(
             self.ang.x, self.ang.y, self.ang.z, self.lin.x, self.lin.y, self.lin.z,
         )
     }
 
+    #[inline]
     pub fn from_vector(v: &Vector6<f64>) -> Motion {
         Motion {
             ang: Vector3::new(v[0], v[1], v[2]),
@@ -79,6 +87,7 @@ impl Motion {
     }
 
     /// The 6x6 matrix of `self ×ₘ`: `[[ω]x 0; [v]x [ω]x]`.
+    #[inline]
     pub fn cross_motion_matrix(&self) -> Matrix6<f64> {
         let w = self.ang.cross_matrix();
         let v = self.lin.cross_matrix();
@@ -86,6 +95,7 @@ impl Motion {
     }
 
     /// The 6x6 matrix of `self ×*`: `[[ω]x [v]x; 0 [ω]x]`.
+    #[inline]
     pub fn cross_force_matrix(&self) -> Matrix6<f64> {
         let w = self.ang.cross_matrix();
         let v = self.lin.cross_matrix();
@@ -99,6 +109,7 @@ impl Force {
         lin: Vector3::new(0.0, 0.0, 0.0),
     };
 
+    #[inline]
     pub fn add(&self, f: &Force) -> Force {
         Force {
             ang: self.ang + f.ang,
@@ -106,12 +117,14 @@ impl Force {
         }
     }
 
+    #[inline]
     pub fn to_vector(&self) -> Vector6<f64> {
         Vector6::new(
             self.ang.x, self.ang.y, self.ang.z, self.lin.x, self.lin.y, self.lin.z,
         )
     }
 
+    #[inline]
     pub fn from_vector(v: &Vector6<f64>) -> Force {
         Force {
             ang: Vector3::new(v[0], v[1], v[2]),
@@ -120,6 +133,7 @@ impl Force {
     }
 
     /// The 6x6 matrix `(self ×̄*)` defined by `(f ×̄*) m = m ×* f`: `[[-[n]x -[f]x]; [-[f]x 0]]`.
+    #[inline]
     pub fn cross_bar_matrix(&self) -> Matrix6<f64> {
         let n = -self.ang.cross_matrix();
         let f = -self.lin.cross_matrix();
@@ -128,7 +142,13 @@ impl Force {
 }
 
 /// Builds `[[a b]; [c d]]` from 3x3 blocks.
-pub fn blocks(a: &Matrix3<f64>, b: &Matrix3<f64>, c: &Matrix3<f64>, d: &Matrix3<f64>) -> Matrix6<f64> {
+#[inline]
+pub fn blocks(
+    a: &Matrix3<f64>,
+    b: &Matrix3<f64>,
+    c: &Matrix3<f64>,
+    d: &Matrix3<f64>,
+) -> Matrix6<f64> {
     let mut m = Matrix6::zeros();
     m.fixed_view_mut::<3, 3>(0, 0).copy_from(a);
     m.fixed_view_mut::<3, 3>(0, 3).copy_from(b);
@@ -158,10 +178,9 @@ impl Transform {
     /// Motion from parent to child coordinates: `ω_i = Rᵀ ω`, `v_i = Rᵀ (v - p × ω)`.
     #[inline]
     pub fn motion_to_child(&self, m: &Motion) -> Motion {
-        let rt = self.rot.transpose();
         Motion {
-            ang: rt * m.ang,
-            lin: rt * (m.lin - self.pos.cross(&m.ang)),
+            ang: self.rot.tr_mul(&m.ang),
+            lin: self.rot.tr_mul(&(m.lin - self.pos.cross(&m.ang))),
         }
     }
 
@@ -195,9 +214,15 @@ impl Transform {
     }
 
     /// The 6x6 motion transform parent -> child: `X = [[Rᵀ 0]; [-Rᵀ[p]x Rᵀ]]`.
+    #[inline]
     pub fn motion_matrix_to_child(&self) -> Matrix6<f64> {
         let rt = self.rot.transpose();
-        blocks(&rt, &Matrix3::zeros(), &(-rt * self.pos.cross_matrix()), &rt)
+        blocks(
+            &rt,
+            &Matrix3::zeros(),
+            &(-rt * self.pos.cross_matrix()),
+            &rt,
+        )
     }
 }
 
@@ -224,6 +249,7 @@ impl Inertia {
     };
 
     /// From mass (kg), centroid `c` (m) and the inertia about the centroid (kg m²).
+    #[inline]
     pub fn from_com(mass: f64, com: &Vector3<f64>, inertia_com: &Matrix3<f64>) -> Inertia {
         let cx = com.cross_matrix();
         Inertia {
@@ -242,6 +268,7 @@ impl Inertia {
         }
     }
 
+    #[inline]
     pub fn add(&self, o: &Inertia) -> Inertia {
         Inertia {
             mass: self.mass + o.mass,
@@ -250,23 +277,31 @@ impl Inertia {
         }
     }
 
-    /// The same inertia expressed in the parent frame of `x` (`Xᵀ I X`):
-    /// `h' = R h + m p`, `Ī' = R Ī Rᵀ - [p]x[Rh]x - [Rh + m p]x [p]x`.
+    /// The same inertia expressed in the parent frame of `x` (`Xᵀ I X`): `h' = R h + m p`,
+    /// `Ī' = R Ī Rᵀ - [p]x[Rh]x - [Rh + m p]x [p]x`
+    /// `   = R Ī Rᵀ + (2 p·Rh + m |p|²) 1 - Rh pᵀ - p (Rh)ᵀ - m p pᵀ`.
     #[inline]
     pub fn to_parent(&self, x: &Transform) -> Inertia {
+        let p = &x.pos;
         let rh = x.rot * self.h;
-        let px = x.pos.cross_matrix();
-        let h_new = rh + x.pos * self.mass;
+        let mp = p * self.mass;
+        let k = rh + mp * 0.5;
+        // -(Rh pᵀ + p Rhᵀ + m p pᵀ) = -(k pᵀ + p kᵀ) with k = Rh + m p / 2.
+        let outer = k * p.transpose();
+        let mut i_origin = x.rot * self.i_origin * x.rot.transpose() - outer - outer.transpose();
+        let diagonal = 2.0 * p.dot(&rh) + self.mass * p.norm_squared();
+        i_origin[(0, 0)] += diagonal;
+        i_origin[(1, 1)] += diagonal;
+        i_origin[(2, 2)] += diagonal;
         Inertia {
             mass: self.mass,
-            h: h_new,
-            i_origin: x.rot * self.i_origin * x.rot.transpose()
-                - px * rh.cross_matrix()
-                - h_new.cross_matrix() * px,
+            h: rh + mp,
+            i_origin,
         }
     }
 
     /// The 6x6 matrix `[[Ī [h]x]; [-[h]x m 1]]`.
+    #[inline]
     pub fn to_matrix(&self) -> Matrix6<f64> {
         let hx = self.h.cross_matrix();
         blocks(

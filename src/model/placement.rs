@@ -33,6 +33,7 @@ impl Placement {
     }
 
     /// `self * child`: the pose of `child`'s frame in `self`'s parent frame.
+    #[inline]
     pub fn compose(&self, child: &Placement) -> Placement {
         Placement {
             rotation: self.rotation * child.rotation,
@@ -41,6 +42,7 @@ impl Placement {
     }
 
     /// Maps a point given in child coordinates to parent coordinates.
+    #[inline]
     pub fn transform_point(&self, point: &Vector3<f64>) -> Vector3<f64> {
         self.rotation * point + self.translation
     }
@@ -84,6 +86,7 @@ impl Placement {
 }
 
 /// Rodrigues' formula for a unit `axis`: `R = 1 + sin(θ) [k]x + (1 - cos(θ)) [k]x²`.
+#[inline]
 pub fn rotation_about_axis(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
     let (s, c) = angle.sin_cos();
     let k = axis.cross_matrix();
