@@ -5,8 +5,10 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use armhil::config::{self, ModelLoadError};
+use armhil::config::{self, ConfigError};
 use armhil::eval;
+
+mod sim_command;
 
 /// Exit code for bad input (config, CLI arguments, data files).
 const EXIT_BAD_INPUT: u8 = 2;
@@ -24,6 +26,19 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Simulate a scenario offline (plant and controller in one process, as fast as possible)
+    /// and write trajectory.csv, summary.json and PNG plots.
+    Sim {
+        /// Scenario file (configs/scenarios/*.toml); the built-in ctc_friction scenario
+        /// (computed torque on the IRB 120 with friction, the paper's Fig. 10) when absent.
+        scenario: Option<PathBuf>,
+        /// Output folder (created); default out/<scenario name>.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Skip the PNG plots.
+        #[arg(long)]
+        no_plots: bool,
+    },
     /// Evaluate kinematics and dynamics of a model for a list of states (JSON out on stdout).
     Eval {
         /// Robot description: a .toml D-H config or a .urdf file.
@@ -39,10 +54,15 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Command::Eval { model, states } => run_eval(&model, &states),
+        Command::Sim {
+            scenario,
+            out,
+            no_plots,
+        } => sim_command::run(scenario.as_deref(), out.as_deref(), !no_plots),
     }
 }
 
-fn bad_input(message: impl std::fmt::Display) -> ExitCode {
+pub(crate) fn bad_input(message: impl std::fmt::Display) -> ExitCode {
     eprintln!("armhil: error: {message}");
     ExitCode::from(EXIT_BAD_INPUT)
 }
@@ -66,7 +86,7 @@ fn run_eval(model_path: &std::path::Path, states_path: &std::path::Path) -> Exit
             Ok(model) => eval::evaluate_all(&model, &states),
             Err(e) => return bad_input(e.in_file(model_path)),
         }
-    }, else return bad_input(ModelLoadError::Unsupported {
+    }, else return bad_input(ConfigError::Unsupported {
         file: model_path.to_path_buf(),
         what: format!("{dof} joints (armhil handles 1 to 8)"),
     }));

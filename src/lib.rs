@@ -5,7 +5,11 @@
 //! ([`dynamics`]), and loaders that build a validated model from TOML or URDF ([`config`]).
 
 pub mod config;
+pub mod control;
 pub mod dynamics;
 pub mod eval;
+pub mod friction;
 pub mod model;
+pub mod plant;
 pub mod rng;
+pub mod sim;

@@ -6,7 +6,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use armhil::config::{self, ModelLoadError};
+use armhil::config::{self, ConfigError};
 
 fn irb120_text() -> String {
     std::fs::read_to_string(config::irb120_config_path()).unwrap()
@@ -116,7 +116,7 @@ fn inverted_limits_and_bad_friction_are_refused() {
         "position_limits_deg = [70.0, -110.0]",
     ));
     assert_mentions(&m, &["joints[2].position_limits_deg", "lower < upper"]);
-    let m = toml_error(&mutated("coulomb_torque = 1.6", "coulomb_torque = 3.0"));
+    let m = toml_error(&mutated("coulomb_torque = 1.5", "coulomb_torque = 3.0"));
     assert_mentions(
         &m,
         &["joints[0].friction.coulomb_torque", "breakaway_torque"],
@@ -195,7 +195,7 @@ fn urdf_fixed_links_are_lumped_and_flange_found() {
 #[test]
 fn wrong_joint_count_is_refused() {
     let err = config::load_model::<7>(&config::irb120_config_path()).unwrap_err();
-    assert!(matches!(err, ModelLoadError::Invalid { .. }));
+    assert!(matches!(err, ConfigError::Invalid { .. }));
     assert_mentions(&err.to_string(), &["irb120.toml", "joints", "expected 7"]);
 }
 

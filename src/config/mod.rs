@@ -1,19 +1,24 @@
-//! Loading and validating robot descriptions (TOML with a D-H table, or URDF).
+//! Loading and validating robot descriptions (TOML with a D-H table, or URDF) and scenarios.
 //!
 //! Every number is checked at load (by the parser that reads it); an error names the file, the field and the bad value.
 
 mod description;
 mod robot_toml;
+mod scenario;
 mod urdf;
 mod validate;
 
 pub use description::RobotDescription;
+pub use scenario::{
+    joint_array, non_negative_joint_array, positive_joint_array, ControllerConfig, InitialState,
+    Mismatch, PlantModelOverrides, Scenario, TrajectoryConfig, MAX_DELAY_SAMPLES,
+};
 
 use std::path::{Path, PathBuf};
 
 /// Why a robot description could not be loaded.
 #[derive(Debug, thiserror::Error)]
-pub enum ModelLoadError {
+pub enum ConfigError {
     /// The file could not be read.
     #[error("{file}: cannot read: {source}")]
     Read {
@@ -61,8 +66,8 @@ impl FieldError {
     }
 
     /// Attaches the file name.
-    pub fn in_file(self, file: &Path) -> ModelLoadError {
-        ModelLoadError::Invalid {
+    pub fn in_file(self, file: &Path) -> ConfigError {
+        ConfigError::Invalid {
             file: file.to_path_buf(),
             field: self.field,
             value: self.value,
@@ -72,8 +77,8 @@ impl FieldError {
 }
 
 /// Loads a robot description from a `.toml` (D-H table) or `.urdf` file and validates it.
-pub fn load_description(path: &Path) -> Result<RobotDescription, ModelLoadError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ModelLoadError::Read {
+pub fn load_description(path: &Path) -> Result<RobotDescription, ConfigError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
         file: path.to_path_buf(),
         source,
     })?;
@@ -82,20 +87,18 @@ pub fn load_description(path: &Path) -> Result<RobotDescription, ModelLoadError>
 
 /// Parses description text; the format follows `path`'s extension (`.toml`, `.urdf` or
 /// `.xml`), and `path` names the source in errors.
-pub fn parse_description(text: &str, path: &Path) -> Result<RobotDescription, ModelLoadError> {
+pub fn parse_description(text: &str, path: &Path) -> Result<RobotDescription, ConfigError> {
     match path.extension().and_then(|e| e.to_str()) {
         Some("toml") => robot_toml::parse(text, path),
         Some("urdf") | Some("xml") => urdf::parse(text, path),
-        _ => Err(ModelLoadError::UnknownFormat {
+        _ => Err(ConfigError::UnknownFormat {
             file: path.to_path_buf(),
         }),
     }
 }
 
 /// Loads a description and fixes its joint count to `N`.
-pub fn load_model<const N: usize>(
-    path: &Path,
-) -> Result<crate::model::RobotModel<N>, ModelLoadError> {
+pub fn load_model<const N: usize>(path: &Path) -> Result<crate::model::RobotModel<N>, ConfigError> {
     load_description(path)?
         .into_model::<N>()
         .map_err(|e| e.in_file(path))
@@ -104,4 +107,13 @@ pub fn load_model<const N: usize>(
 /// The path of the paper's IRB 120 config shipped in `configs/`.
 pub fn irb120_config_path() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/irb120.toml")
+}
+
+/// The text of configs/irb120.toml, built into the binary.
+pub const IRB120_TOML: &str = include_str!("../../configs/irb120.toml");
+
+/// The built-in IRB 120 (configs/irb120.toml as compiled in).
+pub fn irb120_description() -> RobotDescription {
+    parse_description(IRB120_TOML, Path::new("configs/irb120.toml"))
+        .expect("the built-in configs/irb120.toml is valid (checked by the tests)")
 }

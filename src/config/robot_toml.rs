@@ -9,7 +9,7 @@ use std::path::Path;
 use nalgebra::{Matrix3, Vector3};
 use serde::Deserialize;
 
-use super::{validate, FieldError, ModelLoadError, RobotDescription};
+use super::{validate, ConfigError, FieldError, RobotDescription};
 use crate::model::{FrictionParams, JointModel, LinkInertia, Placement};
 
 #[derive(Debug, Deserialize)]
@@ -138,8 +138,8 @@ fn joint(index: usize, j: &JointToml) -> Result<(JointModel, LinkInertia, Placem
 }
 
 /// Parses the TOML text into a description (not yet validated).
-pub(super) fn parse(text: &str, file: &Path) -> Result<RobotDescription, ModelLoadError> {
-    let raw: RobotToml = toml::from_str(text).map_err(|e| ModelLoadError::Parse {
+pub(super) fn parse(text: &str, file: &Path) -> Result<RobotDescription, ConfigError> {
+    let raw: RobotToml = toml::from_str(text).map_err(|e| ConfigError::Parse {
         file: file.to_path_buf(),
         message: e.to_string(),
     })?;

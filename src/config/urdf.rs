@@ -16,7 +16,7 @@ use std::path::Path;
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::{validate, FieldError, ModelLoadError, RobotDescription};
+use super::{validate, ConfigError, FieldError, RobotDescription};
 use crate::model::{FrictionParams, JointModel, LinkInertia, Placement};
 
 /// Gravity used for URDF models, m/s².
@@ -153,8 +153,8 @@ impl Chain {
     }
 }
 
-fn unsupported(file: &Path, what: String) -> ModelLoadError {
-    ModelLoadError::Unsupported {
+fn unsupported(file: &Path, what: String) -> ConfigError {
+    ConfigError::Unsupported {
         file: file.to_path_buf(),
         what,
     }
@@ -167,7 +167,7 @@ fn walk(
     link_name: &str,
     pose: Placement,
     chain: &mut Chain,
-) -> Result<(), ModelLoadError> {
+) -> Result<(), ConfigError> {
     let link = tree.links.get(link_name).ok_or_else(|| {
         unsupported(
             file,
@@ -236,8 +236,8 @@ fn deepest_leaf(tree: &Tree, link: &str, pose: Placement) -> Placement {
 }
 
 /// Parses URDF text into a validated description.
-pub(super) fn parse(text: &str, file: &Path) -> Result<RobotDescription, ModelLoadError> {
-    let robot = urdf_rs::read_from_string(text).map_err(|e| ModelLoadError::Parse {
+pub(super) fn parse(text: &str, file: &Path) -> Result<RobotDescription, ConfigError> {
+    let robot = urdf_rs::read_from_string(text).map_err(|e| ConfigError::Parse {
         file: file.to_path_buf(),
         message: format!("invalid URDF: {e}"),
     })?;

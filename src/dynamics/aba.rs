@@ -1,9 +1,9 @@
 //! Articulated-body algorithm for forward dynamics.
 
-use nalgebra::Vector6;
+use nalgebra::{Matrix3, Matrix6, Vector6};
 
 use super::kinematics::update_joint_transforms;
-use super::spatial::Motion;
+use super::spatial::{Force, Motion, Transform};
 use super::{JointVector, Workspace};
 use crate::model::RobotModel;
 
@@ -48,10 +48,10 @@ pub fn aba<const N: usize>(
             let ia_reduced = ia - u_vec * u_vec.transpose() * d_inv;
             let c = ws.acceleration[i].to_vector();
             let p_reduced = ws.bias[i] + ia_reduced * c + u_vec * (u * d_inv);
-            let x = ws.parent_to_body[i].motion_matrix_to_child();
-            let xt = x.transpose();
-            ws.articulated[i - 1] += xt * ia_reduced * x;
-            ws.bias[i - 1] += xt * p_reduced;
+            let x = &ws.parent_to_body[i];
+            ws.articulated[i - 1] += articulated_to_parent(&ia_reduced, x);
+            let p_parent = x.force_to_parent(&Force::from_vector(&p_reduced));
+            ws.bias[i - 1] += p_parent.to_vector();
         }
     }
     // Pass 3: accelerations, base to tip.
@@ -65,4 +65,29 @@ pub fn aba<const N: usize>(
         a_parent = Motion::from_vector(&(a_prime + ws.axis[i].to_vector() * qdd_i));
     }
     qdd
+}
+
+/// `Xᵀ I X` for a symmetric 6x6 inertia `I = [[A B]; [Bᵀ C]]` in child coordinates, with
+/// `Xᵀ = [[1 [p]x]; [0 1]] diag(R, R)`: first `A' = R A Rᵀ`, `B' = R B Rᵀ`, `C' = R C Rᵀ`,
+/// then `A'' = A' + [p]B'ᵀ - B'[p] - [p]C'[p]`, `B'' = B' + [p]C'`, `C'' = C'` (a third of
+/// the flops of the dense product).
+#[inline]
+fn articulated_to_parent(ia: &Matrix6<f64>, x: &Transform) -> Matrix6<f64> {
+    let r = &x.rot;
+    let rt = r.transpose();
+    let a = r * ia.fixed_view::<3, 3>(0, 0) * rt;
+    let b = r * ia.fixed_view::<3, 3>(0, 3) * rt;
+    let c = r * ia.fixed_view::<3, 3>(3, 3) * rt;
+    let px = x.pos.cross_matrix();
+    let pc = px * c;
+    let b_new = b + pc;
+    let pbt = px * b.transpose();
+    let a_new: Matrix3<f64> = a + pbt + pbt.transpose() - pc * px;
+    let mut out = Matrix6::zeros();
+    out.fixed_view_mut::<3, 3>(0, 0).copy_from(&a_new);
+    out.fixed_view_mut::<3, 3>(0, 3).copy_from(&b_new);
+    out.fixed_view_mut::<3, 3>(3, 0)
+        .copy_from(&b_new.transpose());
+    out.fixed_view_mut::<3, 3>(3, 3).copy_from(&c);
+    out
 }

@@ -1,0 +1,255 @@
+//! Scenario files (`configs/scenarios/*.toml`): which robot, which plant effects, which
+//! controller and trajectory, for how long.
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use super::{validate, ConfigError, FieldError};
+use crate::control::Formulation;
+use crate::plant::PlantOptions;
+
+/// A parsed, validated scenario (joint-count checks happen when it is built for a model).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    /// Robot description, relative to the scenario file; the built-in IRB 120 when absent.
+    #[serde(default)]
+    pub robot: Option<PathBuf>,
+    /// Simulated time, s.
+    pub duration_s: f64,
+    /// Control period, s.
+    #[serde(default = "default_period")]
+    pub period_s: f64,
+    #[serde(default)]
+    pub initial: InitialState,
+    #[serde(default)]
+    pub plant: PlantOptions,
+    /// Changes to the plant's robot model.
+    #[serde(default)]
+    pub plant_model: PlantModelOverrides,
+    pub controller: ControllerConfig,
+    /// Also run the ideal mathematical model (rigid bodies only) under the same controller,
+    /// for the paper's MM-vs-PM comparison.
+    #[serde(default)]
+    pub compare_with_ideal: bool,
+}
+
+fn default_period() -> f64 {
+    1e-3
+}
+
+/// Initial state; zero when absent.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialState {
+    pub q: Option<Vec<f64>>,
+    pub qd: Option<Vec<f64>>,
+}
+
+/// Per-joint overrides of the plant's model.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlantModelOverrides {
+    /// Reflected rotor inertia per joint, kg m².
+    pub armature: Option<Vec<f64>>,
+}
+
+/// How the controller's model differs from the plant's: per-link factors on mass, centroid
+/// and inertia (1 = exact).
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Mismatch {
+    pub mass: Option<Vec<f64>>,
+    pub com: Option<Vec<f64>>,
+    pub inertia: Option<Vec<f64>>,
+}
+
+/// The reference trajectory.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum TrajectoryConfig {
+    /// The paper's eq. 24.
+    PaperEq24,
+    /// `q = offset + A sin(2π f t + φ)` per joint.
+    Sinusoid {
+        amplitude: Vec<f64>,
+        frequency_hz: Vec<f64>,
+        #[serde(default)]
+        phase_rad: Option<Vec<f64>>,
+        #[serde(default)]
+        offset: Option<Vec<f64>>,
+    },
+    /// Quintic rest-to-rest segments through joint-space waypoints (rad) at given times (s).
+    Waypoints {
+        times_s: Vec<f64>,
+        positions: Vec<Vec<f64>>,
+    },
+}
+
+/// The controller.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ControllerConfig {
+    /// Eq. 22 with `k_p = ω_n²`, `k_d = 2 ω_n`.
+    ComputedTorque {
+        omega_n: Vec<f64>,
+        trajectory: TrajectoryConfig,
+        #[serde(default)]
+        formulation: Formulation,
+        #[serde(default)]
+        delay_samples: u32,
+        #[serde(default)]
+        mismatch: Mismatch,
+    },
+    /// `τ = K_p e + K_d ė + g(q)`.
+    PdGravity {
+        kp: Vec<f64>,
+        kd: Vec<f64>,
+        trajectory: TrajectoryConfig,
+        #[serde(default)]
+        formulation: Formulation,
+        #[serde(default)]
+        delay_samples: u32,
+        #[serde(default)]
+        mismatch: Mismatch,
+    },
+    /// `τ = [g(q)] + A sin(2π f t)`.
+    OpenLoop {
+        amplitude: Vec<f64>,
+        frequency_hz: f64,
+        #[serde(default)]
+        gravity_compensation: bool,
+        /// Evaluate the profile inside the integrator (continuous time, as the reference
+        /// simulation does) instead of once per period.
+        #[serde(default)]
+        continuous: bool,
+        #[serde(default)]
+        formulation: Formulation,
+        #[serde(default)]
+        mismatch: Mismatch,
+    },
+}
+
+/// Longest supported command delay, periods.
+pub const MAX_DELAY_SAMPLES: u32 = 100;
+
+impl Scenario {
+    /// Loads and validates a scenario; `robot` is resolved relative to the file.
+    pub fn load(path: &Path) -> Result<Scenario, ConfigError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+            file: path.to_path_buf(),
+            source,
+        })?;
+        let mut scenario = Scenario::parse(&text, path)?;
+        if let Some(robot) = &scenario.robot {
+            if robot.is_relative() {
+                let base = path.parent().unwrap_or(Path::new("."));
+                scenario.robot = Some(base.join(robot));
+            }
+        }
+        Ok(scenario)
+    }
+
+    /// Parses and validates scenario text (`origin` names it in errors).
+    pub fn parse(text: &str, origin: &Path) -> Result<Scenario, ConfigError> {
+        let scenario: Scenario = toml::from_str(text).map_err(|e| ConfigError::Parse {
+            file: origin.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        scenario.validate().map_err(|e| e.in_file(origin))?;
+        Ok(scenario)
+    }
+
+    /// The robot description: the file the scenario names, or the built-in IRB 120.
+    pub fn load_robot(&self) -> Result<super::RobotDescription, ConfigError> {
+        match &self.robot {
+            Some(path) => super::load_description(path),
+            None => Ok(super::irb120_description()),
+        }
+    }
+
+    fn validate(&self) -> Result<(), FieldError> {
+        validate::positive("duration_s", self.duration_s)?;
+        validate::positive("period_s", self.period_s)?;
+        let p = &self.plant;
+        if p.substeps == 0 || p.substeps > 10_000 {
+            return Err(FieldError::new(
+                "plant.substeps",
+                p.substeps,
+                "must be 1 to 10000",
+            ));
+        }
+        validate::positive("plant.max_command_torque", p.max_command_torque)?;
+        if let Some(stops) = &p.end_stops {
+            validate::positive("plant.end_stops.natural_frequency", stops.natural_frequency)?;
+            validate::non_negative("plant.end_stops.damping_ratio", stops.damping_ratio)?;
+        }
+        validate::non_negative(
+            "plant.sensor.position_noise_std",
+            p.sensor.position_noise_std,
+        )?;
+        validate::non_negative(
+            "plant.sensor.velocity_noise_std",
+            p.sensor.velocity_noise_std,
+        )?;
+        let delay = match &self.controller {
+            ControllerConfig::ComputedTorque { delay_samples, .. }
+            | ControllerConfig::PdGravity { delay_samples, .. } => *delay_samples,
+            ControllerConfig::OpenLoop { frequency_hz, .. } => {
+                validate::finite("controller.frequency_hz", *frequency_hz)?;
+                0
+            }
+        };
+        if delay > MAX_DELAY_SAMPLES {
+            return Err(FieldError::new(
+                "controller.delay_samples",
+                delay,
+                format!("must be at most {MAX_DELAY_SAMPLES}"),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Checks a per-joint array: `dof` finite numbers.
+pub fn joint_array(field: &str, values: &[f64], dof: usize) -> Result<Vec<f64>, FieldError> {
+    if values.len() != dof {
+        return Err(FieldError::new(
+            field,
+            values,
+            format!("expected an array of {dof} numbers (one per joint)"),
+        ));
+    }
+    validate::all_finite(field, values)?;
+    Ok(values.to_vec())
+}
+
+/// Checks a per-joint array of positive numbers.
+pub fn positive_joint_array(
+    field: &str,
+    values: &[f64],
+    dof: usize,
+) -> Result<Vec<f64>, FieldError> {
+    let v = joint_array(field, values, dof)?;
+    for (i, x) in v.iter().enumerate() {
+        validate::positive(&format!("{field}[{i}]"), *x)?;
+    }
+    Ok(v)
+}
+
+/// Checks a per-joint array of non-negative numbers.
+pub fn non_negative_joint_array(
+    field: &str,
+    values: &[f64],
+    dof: usize,
+) -> Result<Vec<f64>, FieldError> {
+    let v = joint_array(field, values, dof)?;
+    for (i, x) in v.iter().enumerate() {
+        validate::non_negative(&format!("{field}[{i}]"), *x)?;
+    }
+    Ok(v)
+}

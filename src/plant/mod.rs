@@ -1,0 +1,324 @@
+//! The quasi-physical plant: rigid bodies (ABA) plus joint friction, armature, drive limits,
+//! end stops and a sensor model, stepped at a fixed control period.
+//!
+//! One [`Plant::step`] covers `[t_k, t_k + period)` in a short pipeline:
+//! 1. actuate: sanitise the command (NaN/inf/out of range are counted, never applied);
+//! 2. per substep `h`: friction implicit over `h/2`, rigid dynamics (RK4 with the drive's
+//!    limits and end stops inside), friction implicit over `h/2` (Strang splitting; the
+//!    semi-implicit Euler variant does rigid `q̇`, friction over `h`, then `q`);
+//! 3. guard: a non-finite result restores the previous state at rest and is counted;
+//! 4. sense: quantization and noise produce the reported state.
+
+mod actuation;
+mod faults;
+mod friction_step;
+mod options;
+mod sensor;
+
+pub use faults::{BadValue, FaultCounters};
+pub use friction_step::{implicit_friction_update, FrictionUpdate};
+pub use options::{
+    EndStops, Integrator, NonFiniteTorque, OutOfRangeTorque, PlantOptions, SensorOptions,
+};
+
+use actuation::LimitsHit;
+use sensor::Sensor;
+
+use crate::dynamics::{self, JointMatrix, JointVector, Workspace};
+use crate::model::RobotModel;
+
+/// The true state of the plant.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlantState<const N: usize> {
+    /// Simulated time, s.
+    pub t: f64,
+    /// Joint positions, rad.
+    pub q: JointVector<N>,
+    /// Joint velocities, rad/s.
+    pub qd: JointVector<N>,
+}
+
+/// A torque source evaluated inside the integrator (continuous-time feedthrough); a plain
+/// command held over the period is [`HeldTorque`].
+pub trait TorqueInput<const N: usize> {
+    /// Motor torque command at time `t` (s) in the state `(q, q̇)`, N m.
+    fn torque(&mut self, t: f64, q: &JointVector<N>, qd: &JointVector<N>) -> JointVector<N>;
+}
+
+/// A command held constant over the period (zero-order hold).
+pub struct HeldTorque<const N: usize>(pub JointVector<N>);
+
+impl<const N: usize> TorqueInput<N> for HeldTorque<N> {
+    #[inline]
+    fn torque(&mut self, _t: f64, _q: &JointVector<N>, _qd: &JointVector<N>) -> JointVector<N> {
+        self.0
+    }
+}
+
+/// The plant. Construction allocates; stepping does not.
+pub struct Plant<const N: usize> {
+    model: RobotModel<N>,
+    ws: Workspace<N>,
+    options: PlantOptions,
+    period_s: f64,
+    state: PlantState<N>,
+    initial: PlantState<N>,
+    measured: (JointVector<N>, JointVector<N>),
+    sensor: Sensor<N>,
+    last_valid_command: JointVector<N>,
+    applied: JointVector<N>,
+    stop_stiffness: JointVector<N>,
+    stop_damping: JointVector<N>,
+    friction_work: JointVector<N>,
+    faults: FaultCounters,
+    /// `M(q)` for the configuration in `mass_q` (the friction update at the end of a step
+    /// and the one at the start of the next see the same `q`).
+    mass: JointMatrix<N>,
+    mass_q: Option<JointVector<N>>,
+}
+
+impl<const N: usize> Plant<N> {
+    /// A plant of `model` at `(q0, q̇0)`, stepped every `period_s` seconds.
+    pub fn new(
+        model: RobotModel<N>,
+        options: PlantOptions,
+        period_s: f64,
+        q0: JointVector<N>,
+        qd0: JointVector<N>,
+    ) -> Self {
+        let mut ws = Workspace::new(&model);
+        let m0 = dynamics::crba(&model, &mut ws, &JointVector::<N>::zeros());
+        let stops = options.end_stops.unwrap_or_default();
+        let stop_stiffness =
+            JointVector::<N>::from_fn(|i, _| m0[(i, i)] * stops.natural_frequency.powi(2));
+        let stop_damping = JointVector::<N>::from_fn(|i, _| {
+            m0[(i, i)] * 2.0 * stops.damping_ratio * stops.natural_frequency
+        });
+        let state = PlantState {
+            t: 0.0,
+            q: q0,
+            qd: qd0,
+        };
+        let mut plant = Plant {
+            model,
+            ws,
+            options,
+            period_s,
+            state,
+            initial: state,
+            measured: (q0, qd0),
+            sensor: Sensor::new(options.sensor),
+            last_valid_command: JointVector::<N>::zeros(),
+            applied: JointVector::<N>::zeros(),
+            stop_stiffness,
+            stop_damping,
+            friction_work: JointVector::<N>::zeros(),
+            faults: FaultCounters::default(),
+            mass: m0,
+            mass_q: None,
+        };
+        plant.sense();
+        plant
+    }
+
+    /// Back to the initial state with counters cleared (the sensor's noise stream restarts).
+    pub fn reset(&mut self) {
+        self.state = self.initial;
+        self.sensor = Sensor::new(self.options.sensor);
+        self.last_valid_command = JointVector::<N>::zeros();
+        self.applied = JointVector::<N>::zeros();
+        self.friction_work = JointVector::<N>::zeros();
+        self.faults = FaultCounters::default();
+        self.sense();
+    }
+
+    pub fn model(&self) -> &RobotModel<N> {
+        &self.model
+    }
+
+    pub fn options(&self) -> &PlantOptions {
+        &self.options
+    }
+
+    /// The true state.
+    pub fn state(&self) -> &PlantState<N> {
+        &self.state
+    }
+
+    /// The reported `(q, q̇)` after the sensor model, for the current state.
+    pub fn measured(&self) -> &(JointVector<N>, JointVector<N>) {
+        &self.measured
+    }
+
+    /// The command applied over the last period after sanitising (before drive limits), N m.
+    pub fn applied_command(&self) -> &JointVector<N> {
+        &self.applied
+    }
+
+    /// Cumulative friction work per joint, J (never negative).
+    pub fn friction_work(&self) -> &JointVector<N> {
+        &self.friction_work
+    }
+
+    pub fn faults(&self) -> &FaultCounters {
+        &self.faults
+    }
+
+    /// Control period, s.
+    pub fn period_s(&self) -> f64 {
+        self.period_s
+    }
+
+    /// Holds the arm where it is (the safe state after a fault): zero velocity.
+    pub fn brake(&mut self) {
+        self.state.qd = JointVector::<N>::zeros();
+        self.sense();
+    }
+
+    /// Advances one period applying `command` (zero-order hold).
+    pub fn step(&mut self, command: &JointVector<N>) {
+        let sanitized = actuation::sanitize_command(
+            &self.options,
+            command,
+            &mut self.last_valid_command,
+            &mut self.faults,
+            self.state.t,
+        );
+        self.applied = sanitized;
+        self.advance(&mut HeldTorque(sanitized));
+    }
+
+    /// Advances one period with a torque evaluated inside the integrator (trusted sources
+    /// only: no sanitising; the drive's limits still apply).
+    pub fn step_with<I: TorqueInput<N>>(&mut self, input: &mut I) {
+        self.applied = input.torque(self.state.t, &self.state.q, &self.state.qd);
+        self.advance(input);
+    }
+
+    fn advance<I: TorqueInput<N>>(&mut self, input: &mut I) {
+        let before = self.state;
+        let substeps = self.options.substeps.max(1);
+        let h = self.period_s / substeps as f64;
+        let mut hit = LimitsHit::default();
+        let mut touching = false;
+        for s in 0..substeps {
+            let t0 = before.t + s as f64 * h;
+            match self.options.integrator {
+                Integrator::Rk4 => {
+                    self.friction(h / 2.0);
+                    self.rk4(input, t0, h, &mut hit, &mut touching);
+                    self.friction(h / 2.0);
+                }
+                Integrator::SemiImplicitEuler => {
+                    let qdd = self.acceleration(
+                        input,
+                        t0,
+                        &self.state.q.clone(),
+                        &self.state.qd.clone(),
+                        &mut hit,
+                        &mut touching,
+                    );
+                    self.state.qd += qdd * h;
+                    self.friction(h);
+                    self.state.q += self.state.qd * h;
+                }
+            }
+        }
+        self.state.t = before.t + self.period_s;
+        if hit.saturated {
+            self.faults.saturated_periods += 1;
+        }
+        if hit.velocity_limited {
+            self.faults.velocity_limited_periods += 1;
+        }
+        if touching {
+            self.faults.end_stop_periods += 1;
+        }
+        let finite = self
+            .state
+            .q
+            .iter()
+            .chain(self.state.qd.iter())
+            .all(|x| x.is_finite());
+        if !finite {
+            self.faults.state_resets += 1;
+            self.state.q = before.q;
+            self.state.qd = JointVector::<N>::zeros();
+        }
+        self.sense();
+    }
+
+    fn sense(&mut self) {
+        self.measured = self
+            .sensor
+            .measure(&self.state.q, &self.state.qd, self.period_s);
+    }
+
+    /// Rigid-body acceleration with drive limits and end stops, no friction, rad/s².
+    #[inline]
+    fn acceleration<I: TorqueInput<N>>(
+        &mut self,
+        input: &mut I,
+        t: f64,
+        q: &JointVector<N>,
+        qd: &JointVector<N>,
+        hit: &mut LimitsHit,
+        touching: &mut bool,
+    ) -> JointVector<N> {
+        let command = input.torque(t, q, qd);
+        let mut tau = actuation::drive_torque(&self.model, &self.options, &command, qd, hit);
+        if self.options.end_stops.is_some() {
+            *touching |= actuation::end_stop_torque(
+                &self.model,
+                &self.stop_stiffness,
+                &self.stop_damping,
+                q,
+                qd,
+                &mut tau,
+            );
+        }
+        dynamics::aba(&self.model, &mut self.ws, q, qd, &tau)
+    }
+
+    /// Classic RK4 over `h` on `(q, q̇)`.
+    fn rk4<I: TorqueInput<N>>(
+        &mut self,
+        input: &mut I,
+        t0: f64,
+        h: f64,
+        hit: &mut LimitsHit,
+        touching: &mut bool,
+    ) {
+        let q0 = self.state.q;
+        let v0 = self.state.qd;
+        let a1 = self.acceleration(input, t0, &q0, &v0, hit, touching);
+        let q2 = q0 + v0 * (h / 2.0);
+        let v2 = v0 + a1 * (h / 2.0);
+        let a2 = self.acceleration(input, t0 + h / 2.0, &q2, &v2, hit, touching);
+        let q3 = q0 + v2 * (h / 2.0);
+        let v3 = v0 + a2 * (h / 2.0);
+        let a3 = self.acceleration(input, t0 + h / 2.0, &q3, &v3, hit, touching);
+        let q4 = q0 + v3 * h;
+        let v4 = v0 + a3 * h;
+        let a4 = self.acceleration(input, t0 + h, &q4, &v4, hit, touching);
+        self.state.q = q0 + (v0 + v2 * 2.0 + v3 * 2.0 + v4) * (h / 6.0);
+        self.state.qd = v0 + (a1 + a2 * 2.0 + a3 * 2.0 + a4) * (h / 6.0);
+    }
+
+    /// Implicit friction over `k` seconds at the current configuration.
+    fn friction(&mut self, k: f64) {
+        if !self.options.friction {
+            return;
+        }
+        if self.mass_q != Some(self.state.q) {
+            self.mass = dynamics::crba(&self.model, &mut self.ws, &self.state.q);
+            self.mass_q = Some(self.state.q);
+        }
+        let update = implicit_friction_update(&self.model, &self.mass, &self.state.qd, k);
+        if !update.converged {
+            self.faults.friction_solver_unconverged += 1;
+        }
+        self.state.qd = update.velocity;
+        self.friction_work += update.work;
+    }
+}

@@ -1,0 +1,110 @@
+//! `trajectory.csv`: the column layout of ../shared/reference/traj_*.csv.
+
+use std::io::Write;
+use std::path::Path;
+
+use super::run::Row;
+
+/// Column names: `t, q1..qN, qd1..qdN, tau1..tauN` and, with a reference trajectory,
+/// `q1_des.., qd1_des.., qdd1_des.., e1..eN` (`e = q_des - q`).
+pub fn column_names(dof: usize, with_reference: bool) -> Vec<String> {
+    let mut names = vec!["t".to_string()];
+    let mut group = |prefix: &str, suffix: &str| {
+        names.extend((1..=dof).map(|i| format!("{prefix}{i}{suffix}")));
+    };
+    group("q", "");
+    group("qd", "");
+    group("tau", "");
+    if with_reference {
+        group("q", "_des");
+        group("qd", "_des");
+        group("qdd", "_des");
+        group("e", "");
+    }
+    names
+}
+
+/// Writes the rows (shortest round-trip decimals) with a leading `#` comment line.
+pub fn write_trajectory_csv<const N: usize>(
+    path: &Path,
+    comment: &str,
+    rows: &[Row<N>],
+) -> std::io::Result<()> {
+    let with_reference = rows.first().is_some_and(|r| r.desired.is_some());
+    let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
+    writeln!(out, "# {}", comment.replace('\n', " "))?;
+    writeln!(out, "{}", column_names(N, with_reference).join(","))?;
+    let mut line = String::with_capacity(64 * 8);
+    for row in rows {
+        line.clear();
+        line.push_str(&row.t.to_string());
+        let mut push = |values: &[f64]| {
+            for v in values {
+                line.push(',');
+                line.push_str(&v.to_string());
+            }
+        };
+        push(row.q.as_slice());
+        push(row.qd.as_slice());
+        push(row.tau.as_slice());
+        if let Some(d) = &row.desired {
+            push(d.q.as_slice());
+            push(d.qd.as_slice());
+            push(d.qdd.as_slice());
+            push((d.q - row.q).as_slice());
+        }
+        writeln!(out, "{line}")?;
+    }
+    out.into_inner().map_err(|e| e.into_error())?.sync_all()
+}
+
+/// A CSV table read back: header names and numeric rows.
+#[derive(Clone, Debug)]
+pub struct CsvTable {
+    pub columns: Vec<String>,
+    pub rows: Vec<Vec<f64>>,
+}
+
+impl CsvTable {
+    /// Index of a column by name.
+    pub fn column(&self, name: &str) -> Option<usize> {
+        self.columns.iter().position(|c| c == name)
+    }
+
+    /// All values of a named column.
+    pub fn values(&self, name: &str) -> Option<Vec<f64>> {
+        let i = self.column(name)?;
+        Some(self.rows.iter().map(|r| r[i]).collect())
+    }
+}
+
+/// Reads a trajectory CSV (ours or the reference's): `#` lines skipped, then a header.
+pub fn read_trajectory_csv(path: &Path) -> Result<CsvTable, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut lines = text
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.trim().is_empty());
+    let header = lines
+        .next()
+        .ok_or_else(|| format!("{}: no header", path.display()))?;
+    let columns: Vec<String> = header.split(',').map(|s| s.trim().to_string()).collect();
+    let mut rows = Vec::new();
+    for (n, line) in lines.enumerate() {
+        let row: Vec<f64> = line
+            .split(',')
+            .map(|s| s.trim().parse::<f64>())
+            .collect::<Result<_, _>>()
+            .map_err(|e| format!("{}: data row {}: {e}", path.display(), n + 1))?;
+        if row.len() != columns.len() {
+            return Err(format!(
+                "{}: data row {} has {} fields, header has {}",
+                path.display(),
+                n + 1,
+                row.len(),
+                columns.len()
+            ));
+        }
+        rows.push(row);
+    }
+    Ok(CsvTable { columns, rows })
+}

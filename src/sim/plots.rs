@@ -1,0 +1,185 @@
+//! PNG plots of a run (plotters, DejaVu Sans embedded: no system fonts needed).
+
+use std::path::{Path, PathBuf};
+use std::sync::Once;
+
+use plotters::prelude::*;
+
+use super::run::RunRecord;
+
+static FONT: Once = Once::new();
+
+fn register_font() {
+    FONT.call_once(|| {
+        // The embedded font is valid; a failure would only mean text-less plots.
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            dejavu::sans::regular(),
+        );
+    });
+}
+
+/// One line on a panel.
+struct Line {
+    label: &'static str,
+    color: RGBColor,
+    points: Vec<(f64, f64)>,
+}
+
+/// Draws one panel per joint in a grid of three columns.
+fn joint_grid(path: &Path, title: &str, unit: &str, panels: &[Vec<Line>]) -> Result<(), String> {
+    register_font();
+    let n = panels.len();
+    let rows = n.div_ceil(3);
+    let root = BitMapBackend::new(path, (1500, 380 * rows as u32 + 50)).into_drawing_area();
+    let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let root = root
+        .titled(title, ("sans-serif", 26))
+        .map_err(|e| err(&e))?;
+    for (i, (area, lines)) in root.split_evenly((rows, 3)).iter().zip(panels).enumerate() {
+        let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for line in lines {
+            for &(x, y) in &line.points {
+                if y.is_finite() {
+                    x0 = x0.min(x);
+                    x1 = x1.max(x);
+                    y0 = y0.min(y);
+                    y1 = y1.max(y);
+                }
+            }
+        }
+        if x0 >= x1 {
+            continue;
+        }
+        let pad = ((y1 - y0) * 0.05).max(1e-12);
+        let mut chart = ChartBuilder::on(area)
+            .caption(format!("joint {}", i + 1), ("sans-serif", 20))
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
+            .map_err(|e| err(&e))?;
+        chart
+            .configure_mesh()
+            .x_desc("t [s]")
+            .y_desc(unit)
+            .y_label_formatter(&|v| format!("{v:.2e}"))
+            .draw()
+            .map_err(|e| err(&e))?;
+        for line in lines {
+            let color = line.color;
+            chart
+                .draw_series(LineSeries::new(
+                    line.points.iter().copied(),
+                    color.stroke_width(2),
+                ))
+                .map_err(|e| err(&e))?
+                .label(line.label)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| err(&e))?;
+    }
+    root.present().map_err(|e| err(&e))
+}
+
+const PLANT: RGBColor = RGBColor(31, 119, 180);
+const IDEAL: RGBColor = RGBColor(214, 39, 40);
+const DESIRED: RGBColor = RGBColor(40, 40, 40);
+
+/// Writes `joints.png` (desired vs actual, plant vs ideal model), `errors.png` (tracking
+/// errors, when there is a reference) and `torques.png` into `dir`.
+pub fn write_plots<const N: usize>(
+    dir: &Path,
+    plant: &RunRecord<N>,
+    ideal: Option<&RunRecord<N>>,
+) -> Result<Vec<PathBuf>, String> {
+    let series = |record: &RunRecord<N>,
+                  f: &dyn Fn(&super::run::Row<N>) -> f64|
+     -> Vec<(f64, f64)> { record.rows.iter().map(|r| (r.t, f(r))).collect() };
+    let has_reference = plant.rows.first().is_some_and(|r| r.desired.is_some());
+    let mut written = Vec::new();
+
+    let joints: Vec<Vec<Line>> = (0..N)
+        .map(|i| {
+            let mut lines = Vec::new();
+            if has_reference {
+                lines.push(Line {
+                    label: "desired",
+                    color: DESIRED,
+                    points: series(plant, &|r| r.desired.map_or(f64::NAN, |d| d.q[i])),
+                });
+            }
+            lines.push(Line {
+                label: "plant (PM)",
+                color: PLANT,
+                points: series(plant, &|r| r.q[i]),
+            });
+            if let Some(ideal) = ideal {
+                lines.push(Line {
+                    label: "ideal model (MM)",
+                    color: IDEAL,
+                    points: series(ideal, &|r| r.q[i]),
+                });
+            }
+            lines
+        })
+        .collect();
+    let path = dir.join("joints.png");
+    joint_grid(&path, "Joint positions", "q [rad]", &joints)?;
+    written.push(path);
+
+    if has_reference {
+        let errors: Vec<Vec<Line>> = (0..N)
+            .map(|i| {
+                let e = |r: &super::run::Row<N>| r.desired.map_or(f64::NAN, |d| d.q[i] - r.q[i]);
+                let mut lines = vec![Line {
+                    label: "plant (PM)",
+                    color: PLANT,
+                    points: series(plant, &e),
+                }];
+                if let Some(ideal) = ideal {
+                    lines.push(Line {
+                        label: "ideal model (MM)",
+                        color: IDEAL,
+                        points: series(ideal, &e),
+                    });
+                }
+                lines
+            })
+            .collect();
+        let path = dir.join("errors.png");
+        joint_grid(&path, "Tracking error e = q_des - q", "e [rad]", &errors)?;
+        written.push(path);
+    }
+
+    let torques: Vec<Vec<Line>> = (0..N)
+        .map(|i| {
+            let mut lines = vec![Line {
+                label: "plant (PM)",
+                color: PLANT,
+                points: series(plant, &|r| r.tau[i]),
+            }];
+            if let Some(ideal) = ideal {
+                lines.push(Line {
+                    label: "ideal model (MM)",
+                    color: IDEAL,
+                    points: series(ideal, &|r| r.tau[i]),
+                });
+            }
+            lines
+        })
+        .collect();
+    let path = dir.join("torques.png");
+    joint_grid(&path, "Commanded torque", "tau [N m]", &torques)?;
+    written.push(path);
+    Ok(written)
+}

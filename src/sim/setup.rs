@@ -1,0 +1,321 @@
+//! Building the plant, the controller and the run settings of a scenario for an `N`-joint model.
+
+use crate::config::{
+    self, ConfigError, ControllerConfig, FieldError, Mismatch, Scenario, TrajectoryConfig,
+};
+use crate::control::{
+    ComputedTorque, ComputedTorqueGains, Controller, MathematicalModel, OpenLoopProfile,
+    OpenLoopTorque, PdGains, PdGravity, Trajectory, TrajectorySample,
+};
+use crate::dynamics::JointVector;
+use crate::model::RobotModel;
+use crate::plant::{Plant, PlantOptions, TorqueInput};
+
+/// Any of the built-in controllers.
+#[derive(Clone, Debug)]
+pub enum BuiltinController<const N: usize> {
+    ComputedTorque(ComputedTorque<N>),
+    PdGravity(PdGravity<N>),
+    OpenLoop(OpenLoopTorque<N>),
+}
+
+impl<const N: usize> Controller<N> for BuiltinController<N> {
+    fn reset(&mut self) {
+        match self {
+            BuiltinController::ComputedTorque(c) => c.reset(),
+            BuiltinController::PdGravity(c) => c.reset(),
+            BuiltinController::OpenLoop(c) => c.reset(),
+        }
+    }
+
+    fn update(&mut self, t: f64, q: &JointVector<N>, qd: &JointVector<N>) -> JointVector<N> {
+        match self {
+            BuiltinController::ComputedTorque(c) => c.update(t, q, qd),
+            BuiltinController::PdGravity(c) => c.update(t, q, qd),
+            BuiltinController::OpenLoop(c) => c.update(t, q, qd),
+        }
+    }
+
+    fn desired(&self, t: f64) -> Option<TrajectorySample<N>> {
+        match self {
+            BuiltinController::ComputedTorque(c) => c.desired(t),
+            BuiltinController::PdGravity(c) => c.desired(t),
+            BuiltinController::OpenLoop(c) => c.desired(t),
+        }
+    }
+
+    fn gravity_hold(&mut self, q: &JointVector<N>) -> JointVector<N> {
+        match self {
+            BuiltinController::ComputedTorque(c) => c.gravity_hold(q),
+            BuiltinController::PdGravity(c) => c.gravity_hold(q),
+            BuiltinController::OpenLoop(c) => c.gravity_hold(q),
+        }
+    }
+}
+
+impl<const N: usize> TorqueInput<N> for BuiltinController<N> {
+    fn torque(&mut self, t: f64, q: &JointVector<N>, qd: &JointVector<N>) -> JointVector<N> {
+        self.update(t, q, qd)
+    }
+}
+
+/// How the loop between plant and controller runs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LoopSettings {
+    /// Simulated time, s.
+    pub duration_s: f64,
+    /// Control period, s.
+    pub period_s: f64,
+    /// Commands computed from the state at `t_k` are applied from `t_{k+d}`.
+    pub delay_samples: usize,
+    /// Evaluate the controller inside the integrator (open-loop profiles only).
+    pub continuous: bool,
+}
+
+impl LoopSettings {
+    /// Number of periods simulated.
+    pub fn steps(&self) -> usize {
+        (self.duration_s / self.period_s).round() as usize
+    }
+}
+
+/// Everything a run needs, built from a scenario.
+pub struct SimSetup<const N: usize> {
+    pub name: String,
+    pub plant: Plant<N>,
+    /// The rigid-body-only twin when the scenario compares with the ideal model.
+    pub ideal_plant: Option<Plant<N>>,
+    pub controller: BuiltinController<N>,
+    pub settings: LoopSettings,
+}
+
+fn vector<const N: usize>(field: &str, values: &[f64]) -> Result<JointVector<N>, FieldError> {
+    Ok(JointVector::<N>::from_column_slice(&config::joint_array(
+        field, values, N,
+    )?))
+}
+
+fn positive_vector<const N: usize>(
+    field: &str,
+    values: &[f64],
+) -> Result<JointVector<N>, FieldError> {
+    Ok(JointVector::<N>::from_column_slice(
+        &config::positive_joint_array(field, values, N)?,
+    ))
+}
+
+fn factors<const N: usize>(field: &str, values: &Option<Vec<f64>>) -> Result<[f64; N], FieldError> {
+    match values {
+        None => Ok([1.0; N]),
+        Some(v) => Ok(positive_vector::<N>(field, v)?.into()),
+    }
+}
+
+fn controller_model<const N: usize>(
+    plant_model: &RobotModel<N>,
+    mismatch: &Mismatch,
+    formulation: crate::control::Formulation,
+) -> Result<MathematicalModel<N>, FieldError> {
+    let model = plant_model.with_scaled_links(
+        factors::<N>("controller.mismatch.mass", &mismatch.mass)?,
+        factors::<N>("controller.mismatch.com", &mismatch.com)?,
+        factors::<N>("controller.mismatch.inertia", &mismatch.inertia)?,
+    );
+    Ok(MathematicalModel::new(model, formulation))
+}
+
+fn trajectory<const N: usize>(t: &TrajectoryConfig) -> Result<Trajectory<N>, FieldError> {
+    let field = |name: &str| format!("controller.trajectory.{name}");
+    match t {
+        TrajectoryConfig::PaperEq24 => {
+            if N != 6 {
+                return Err(FieldError::new(
+                    field("kind"),
+                    "paper_eq24",
+                    "eq. 24 is defined for 6 joints",
+                ));
+            }
+            Ok(Trajectory::paper_eq24())
+        }
+        TrajectoryConfig::Sinusoid {
+            amplitude,
+            frequency_hz,
+            phase_rad,
+            offset,
+        } => Ok(Trajectory::Sinusoid {
+            amplitude: vector(&field("amplitude"), amplitude)?,
+            frequency_hz: vector(&field("frequency_hz"), frequency_hz)?,
+            phase_rad: phase_rad
+                .as_ref()
+                .map_or(Ok(JointVector::<N>::zeros()), |p| {
+                    vector(&field("phase_rad"), p)
+                })?,
+            offset: offset.as_ref().map_or(Ok(JointVector::<N>::zeros()), |o| {
+                vector(&field("offset"), o)
+            })?,
+        }),
+        TrajectoryConfig::Waypoints { times_s, positions } => {
+            if times_s.len() < 2 || times_s.len() != positions.len() {
+                return Err(FieldError::new(
+                    field("times_s"),
+                    times_s,
+                    format!(
+                        "need at least 2 times, one per waypoint ({} positions)",
+                        positions.len()
+                    ),
+                ));
+            }
+            if times_s.iter().any(|t| !t.is_finite()) || times_s.windows(2).any(|w| w[1] <= w[0]) {
+                return Err(FieldError::new(
+                    field("times_s"),
+                    times_s,
+                    "must be finite and strictly increasing",
+                ));
+            }
+            let positions = positions
+                .iter()
+                .enumerate()
+                .map(|(k, p)| vector(&format!("{}[{k}]", field("positions")), p))
+                .collect::<Result<_, _>>()?;
+            Ok(Trajectory::Waypoints {
+                times_s: times_s.clone(),
+                positions,
+            })
+        }
+    }
+}
+
+fn build_controller<const N: usize>(
+    cfg: &ControllerConfig,
+    plant_model: &RobotModel<N>,
+) -> Result<(BuiltinController<N>, usize, bool), FieldError> {
+    Ok(match cfg {
+        ControllerConfig::ComputedTorque {
+            omega_n,
+            trajectory: t,
+            formulation,
+            delay_samples,
+            mismatch,
+        } => {
+            let gains = ComputedTorqueGains::from_natural_frequencies(&positive_vector::<N>(
+                "controller.omega_n",
+                omega_n,
+            )?);
+            let model = controller_model(plant_model, mismatch, *formulation)?;
+            (
+                BuiltinController::ComputedTorque(ComputedTorque::new(
+                    gains,
+                    trajectory(t)?,
+                    model,
+                )),
+                *delay_samples as usize,
+                false,
+            )
+        }
+        ControllerConfig::PdGravity {
+            kp,
+            kd,
+            trajectory: t,
+            formulation,
+            delay_samples,
+            mismatch,
+        } => {
+            let gains = PdGains {
+                kp: JointVector::<N>::from_column_slice(&config::non_negative_joint_array(
+                    "controller.kp",
+                    kp,
+                    N,
+                )?),
+                kd: JointVector::<N>::from_column_slice(&config::non_negative_joint_array(
+                    "controller.kd",
+                    kd,
+                    N,
+                )?),
+            };
+            let model = controller_model(plant_model, mismatch, *formulation)?;
+            (
+                BuiltinController::PdGravity(PdGravity::new(gains, trajectory(t)?, model)),
+                *delay_samples as usize,
+                false,
+            )
+        }
+        ControllerConfig::OpenLoop {
+            amplitude,
+            frequency_hz,
+            gravity_compensation,
+            continuous,
+            formulation,
+            mismatch,
+        } => {
+            let profile = OpenLoopProfile {
+                amplitude: vector("controller.amplitude", amplitude)?,
+                frequency_hz: *frequency_hz,
+                gravity_compensation: *gravity_compensation,
+            };
+            let model = controller_model(plant_model, mismatch, *formulation)?;
+            (
+                BuiltinController::OpenLoop(OpenLoopTorque::new(profile, model)),
+                0,
+                *continuous,
+            )
+        }
+    })
+}
+
+/// Builds the run of `scenario` on `model` (already loaded from the scenario's robot file).
+pub fn build<const N: usize>(
+    scenario: &Scenario,
+    mut model: RobotModel<N>,
+) -> Result<SimSetup<N>, FieldError> {
+    if let Some(armature) = &scenario.plant_model.armature {
+        let values = config::non_negative_joint_array("plant_model.armature", armature, N)?;
+        for (joint, a) in model.joints.iter_mut().zip(values) {
+            joint.armature = a;
+        }
+    }
+    let q0 = match &scenario.initial.q {
+        Some(q) => vector::<N>("initial.q", q)?,
+        None => JointVector::<N>::zeros(),
+    };
+    let qd0 = match &scenario.initial.qd {
+        Some(qd) => vector::<N>("initial.qd", qd)?,
+        None => JointVector::<N>::zeros(),
+    };
+    let (controller, delay_samples, continuous) = build_controller(&scenario.controller, &model)?;
+    let ideal_plant = scenario.compare_with_ideal.then(|| {
+        let ideal = PlantOptions {
+            integrator: scenario.plant.integrator,
+            substeps: scenario.plant.substeps,
+            ..PlantOptions::ideal()
+        };
+        Plant::new(model.clone(), ideal, scenario.period_s, q0, qd0)
+    });
+    Ok(SimSetup {
+        name: scenario.name.clone(),
+        plant: Plant::new(model, scenario.plant, scenario.period_s, q0, qd0),
+        ideal_plant,
+        controller,
+        settings: LoopSettings {
+            duration_s: scenario.duration_s,
+            period_s: scenario.period_s,
+            delay_samples,
+            continuous,
+        },
+    })
+}
+
+/// Builds the run of a loaded scenario for `N` joints (`origin` names it in errors).
+pub fn build_for<const N: usize>(
+    scenario: &Scenario,
+    robot: config::RobotDescription,
+    origin: &std::path::Path,
+) -> Result<SimSetup<N>, ConfigError> {
+    let model = robot.into_model::<N>().map_err(|e| e.in_file(origin))?;
+    build(scenario, model).map_err(|e| e.in_file(origin))
+}
+
+/// Loads the scenario file and its robot, and builds the run for `N` joints.
+pub fn load<const N: usize>(scenario_path: &std::path::Path) -> Result<SimSetup<N>, ConfigError> {
+    let scenario = Scenario::load(scenario_path)?;
+    build_for(&scenario, scenario.load_robot()?, scenario_path)
+}
