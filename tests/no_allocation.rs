@@ -1,28 +1,42 @@
 //! The hot dynamics functions never touch the heap once the workspace exists
-//! (a counting global allocator; this test binary holds only this test).
+//! (a counting global allocator; counts are per thread, so parallel tests do not mix).
 
 mod common;
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
-use armhil::dynamics::{self, euler_lagrange, Workspace};
+use armhil::control::{
+    ComputedTorque, ComputedTorqueGains, Controller, Formulation, MathematicalModel, Trajectory,
+};
+use armhil::dynamics::{self, euler_lagrange, JointVector, Workspace};
+use armhil::plant::{EndStops, Plant, PlantOptions, SensorOptions};
 use armhil::rng::Rng;
 
 struct CountingAllocator;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
+
+fn count() {
+    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+}
 
 unsafe impl GlobalAlloc for CountingAllocator {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         System.alloc(layout)
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         System.dealloc(ptr, layout)
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         System.realloc(ptr, layout, new_size)
     }
 }
@@ -44,7 +58,7 @@ fn hot_dynamics_functions_do_not_allocate() {
             )
         })
         .collect();
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = allocations();
     let mut sink = 0.0;
     for (q, qd, x) in &states {
         dynamics::forward_kinematics(&model, &mut ws, q);
@@ -62,12 +76,62 @@ fn hot_dynamics_functions_do_not_allocate() {
         sink += euler_lagrange::coriolis_matrix(&model, &mut ws, q, qd)[(0, 0)];
         sink += euler_lagrange::forward_dynamics(&model, &mut ws, q, qd, x).unwrap()[0];
     }
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    let after = allocations();
     assert!(sink.is_finite());
     assert_eq!(
         after - before,
         0,
         "hot path allocated {} times",
+        after - before
+    );
+}
+
+#[test]
+fn plant_step_and_controller_update_do_not_allocate() {
+    let model = common::irb120();
+    let options = PlantOptions {
+        saturation: true,
+        velocity_limits: true,
+        end_stops: Some(EndStops::default()),
+        sensor: SensorOptions {
+            counts_per_rev: 1 << 17,
+            position_noise_std: 1e-5,
+            velocity_noise_std: 1e-3,
+            seed: 3,
+        },
+        ..PlantOptions::default()
+    };
+    let mut plant = Plant::new(
+        model.clone(),
+        options,
+        1e-3,
+        JointVector::zeros(),
+        JointVector::zeros(),
+    );
+    let omega_n = JointVector::<6>::from([15.0, 15.0, 15.0, 25.0, 25.0, 30.0]);
+    let mut controllers = [Formulation::Recursive, Formulation::EulerLagrange].map(|f| {
+        ComputedTorque::new(
+            ComputedTorqueGains::from_natural_frequencies(&omega_n),
+            Trajectory::paper_eq24(),
+            MathematicalModel::new(model.clone(), f),
+        )
+    });
+    let before = allocations();
+    for k in 0..500 {
+        let (q, qd) = *plant.measured();
+        let controller = &mut controllers[k % 2];
+        let mut tau = controller.update(k as f64 * 1e-3, &q, &qd);
+        if k % 50 == 7 {
+            tau[2] = f64::NAN;
+        }
+        plant.step(&tau);
+    }
+    let after = allocations();
+    assert!(plant.faults().non_finite_torque > 0);
+    assert_eq!(
+        after - before,
+        0,
+        "plant loop allocated {} times",
         after - before
     );
 }

@@ -56,6 +56,8 @@ pub struct InitialState {
 pub struct PlantModelOverrides {
     /// Reflected rotor inertia per joint, kg m².
     pub armature: Option<Vec<f64>>,
+    /// Per-joint factor on the friction torques and viscous coefficient of eq. 21.
+    pub friction_scale: Option<Vec<f64>>,
 }
 
 /// How the controller's model differs from the plant's: per-link factors on mass, centroid

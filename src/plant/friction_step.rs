@@ -20,6 +20,8 @@ const VELOCITY_TOLERANCE: f64 = 1e-12;
 pub struct FrictionUpdate<const N: usize> {
     /// `ω⁺`, rad/s.
     pub velocity: JointVector<N>,
+    /// Friction torque at the solution, `τ_F(ω⁺)`, N m.
+    pub torque: JointVector<N>,
     /// Friction work done over the update per joint, `k τ_F(ω⁺_i) ω⁺_i`, J (>= 0).
     pub work: JointVector<N>,
     /// Whether Newton reached tolerance.
@@ -190,6 +192,7 @@ pub fn implicit_friction_update<const N: usize>(
     }
     FrictionUpdate {
         velocity: omega,
+        torque,
         work: torque.component_mul(&omega) * k,
         converged,
         iterations,

@@ -3,9 +3,14 @@
 //!
 //! One [`Plant::step`] covers `[t_k, t_k + period)` in a short pipeline:
 //! 1. actuate: sanitise the command (NaN/inf/out of range are counted, never applied);
-//! 2. per substep `h`: friction implicit over `h/2`, rigid dynamics (RK4 with the drive's
-//!    limits and end stops inside), friction implicit over `h/2` (Strang splitting; the
-//!    semi-implicit Euler variant does rigid `q̇`, friction over `h`, then `q`);
+//! 2. per substep `h`: accelerate (rigid `q̈` by ABA with the drive's limits and end stops),
+//!    friction (backward Euler for the velocity, `M (q̇⁺ - q̇ - h q̈) + h τ_F(q̇⁺) = 0`, which
+//!    gives the friction torque `τ_F* = τ_F(q̇⁺)` that sticking or sliding needs over the
+//!    substep), integrate (RK4 with `τ_F*` held, or semi-implicit Euler `q⁺ = q + h q̇⁺`).
+//!    Friction is thus implicit (stable whatever its stiffness near zero velocity: the
+//!    flange's 4e-6 kg m² meets slopes of 2e3 N m s/rad) and first-order accurate, the rest
+//!    keeps RK4's order; a sticking joint does not creep, because the position update already
+//!    sees the friction that holds it;
 //! 3. guard: a non-finite result restores the previous state at rest and is counted;
 //! 4. sense: quantization and noise produce the reported state.
 
@@ -203,24 +208,20 @@ impl<const N: usize> Plant<N> {
         let mut touching = false;
         for s in 0..substeps {
             let t0 = before.t + s as f64 * h;
+            let (q0, v0) = (self.state.q, self.state.qd);
+            let no_bias = JointVector::<N>::zeros();
+            let a0 = self.acceleration(input, t0, &q0, &v0, &no_bias, &mut hit, &mut touching);
+            let (friction, a_first) = match self.friction(&(v0 + a0 * h), h) {
+                Some(update) => (update.torque, (update.velocity - v0) / h),
+                None => (no_bias, a0),
+            };
             match self.options.integrator {
                 Integrator::Rk4 => {
-                    self.friction(h / 2.0);
-                    self.rk4(input, t0, h, &mut hit, &mut touching);
-                    self.friction(h / 2.0);
+                    self.rk4(input, t0, h, a_first, &friction, &mut hit, &mut touching)
                 }
                 Integrator::SemiImplicitEuler => {
-                    let qdd = self.acceleration(
-                        input,
-                        t0,
-                        &self.state.q.clone(),
-                        &self.state.qd.clone(),
-                        &mut hit,
-                        &mut touching,
-                    );
-                    self.state.qd += qdd * h;
-                    self.friction(h);
-                    self.state.q += self.state.qd * h;
+                    self.state.qd = v0 + a_first * h;
+                    self.state.q = q0 + self.state.qd * h;
                 }
             }
         }
@@ -254,7 +255,9 @@ impl<const N: usize> Plant<N> {
             .measure(&self.state.q, &self.state.qd, self.period_s);
     }
 
-    /// Rigid-body acceleration with drive limits and end stops, no friction, rad/s².
+    /// Rigid-body acceleration with drive limits and end stops, minus a held friction torque
+    /// `friction` (N m), rad/s².
+    #[allow(clippy::too_many_arguments)]
     #[inline]
     fn acceleration<I: TorqueInput<N>>(
         &mut self,
@@ -262,11 +265,13 @@ impl<const N: usize> Plant<N> {
         t: f64,
         q: &JointVector<N>,
         qd: &JointVector<N>,
+        friction: &JointVector<N>,
         hit: &mut LimitsHit,
         touching: &mut bool,
     ) -> JointVector<N> {
         let command = input.torque(t, q, qd);
-        let mut tau = actuation::drive_torque(&self.model, &self.options, &command, qd, hit);
+        let mut tau =
+            actuation::drive_torque(&self.model, &self.options, &command, qd, hit) - friction;
         if self.options.end_stops.is_some() {
             *touching |= actuation::end_stop_torque(
                 &self.model,
@@ -280,45 +285,49 @@ impl<const N: usize> Plant<N> {
         dynamics::aba(&self.model, &mut self.ws, q, qd, &tau)
     }
 
-    /// Classic RK4 over `h` on `(q, q̇)`.
+    /// Classic RK4 over `h` on `(q, q̇)` with the friction torque held; the first stage's
+    /// acceleration `a1` is already known.
+    #[allow(clippy::too_many_arguments)]
     fn rk4<I: TorqueInput<N>>(
         &mut self,
         input: &mut I,
         t0: f64,
         h: f64,
+        a1: JointVector<N>,
+        friction: &JointVector<N>,
         hit: &mut LimitsHit,
         touching: &mut bool,
     ) {
         let q0 = self.state.q;
         let v0 = self.state.qd;
-        let a1 = self.acceleration(input, t0, &q0, &v0, hit, touching);
         let q2 = q0 + v0 * (h / 2.0);
         let v2 = v0 + a1 * (h / 2.0);
-        let a2 = self.acceleration(input, t0 + h / 2.0, &q2, &v2, hit, touching);
+        let a2 = self.acceleration(input, t0 + h / 2.0, &q2, &v2, friction, hit, touching);
         let q3 = q0 + v2 * (h / 2.0);
         let v3 = v0 + a2 * (h / 2.0);
-        let a3 = self.acceleration(input, t0 + h / 2.0, &q3, &v3, hit, touching);
+        let a3 = self.acceleration(input, t0 + h / 2.0, &q3, &v3, friction, hit, touching);
         let q4 = q0 + v3 * h;
         let v4 = v0 + a3 * h;
-        let a4 = self.acceleration(input, t0 + h, &q4, &v4, hit, touching);
+        let a4 = self.acceleration(input, t0 + h, &q4, &v4, friction, hit, touching);
         self.state.q = q0 + (v0 + v2 * 2.0 + v3 * 2.0 + v4) * (h / 6.0);
         self.state.qd = v0 + (a1 + a2 * 2.0 + a3 * 2.0 + a4) * (h / 6.0);
     }
 
-    /// Implicit friction over `k` seconds at the current configuration.
-    fn friction(&mut self, k: f64) {
+    /// Backward-Euler friction over `h` from the frictionless predicted velocity
+    /// `predicted = q̇ + h q̈` at the current configuration; `None` with friction off.
+    fn friction(&mut self, predicted: &JointVector<N>, h: f64) -> Option<FrictionUpdate<N>> {
         if !self.options.friction {
-            return;
+            return None;
         }
         if self.mass_q != Some(self.state.q) {
             self.mass = dynamics::crba(&self.model, &mut self.ws, &self.state.q);
             self.mass_q = Some(self.state.q);
         }
-        let update = implicit_friction_update(&self.model, &self.mass, &self.state.qd, k);
+        let update = implicit_friction_update(&self.model, &self.mass, predicted, h);
         if !update.converged {
             self.faults.friction_solver_unconverged += 1;
         }
-        self.state.qd = update.velocity;
         self.friction_work += update.work;
+        Some(update)
     }
 }

@@ -273,6 +273,15 @@ pub fn build<const N: usize>(
             joint.armature = a;
         }
     }
+    if let Some(scale) = &scenario.plant_model.friction_scale {
+        let values = config::non_negative_joint_array("plant_model.friction_scale", scale, N)?;
+        for (joint, k) in model.joints.iter_mut().zip(values) {
+            let f = &mut joint.friction;
+            f.breakaway_torque *= k;
+            f.coulomb_torque *= k;
+            f.viscous_coefficient *= k;
+        }
+    }
     let q0 = match &scenario.initial.q {
         Some(q) => vector::<N>("initial.q", q)?,
         None => JointVector::<N>::zeros(),

@@ -1,0 +1,225 @@
+//! `armhil sim` end to end: files, columns, summary, plots, progress and errors.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use armhil::sim::read_trajectory_csv;
+
+fn out_dir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("armhil-sim-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn armhil(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_armhil"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn is_png(path: &Path) -> bool {
+    std::fs::read(path).is_ok_and(|b| b.len() > 1000 && b.starts_with(b"\x89PNG\r\n\x1a\n"))
+}
+
+#[test]
+fn default_scenario_writes_csv_summary_and_plots() {
+    let dir = out_dir("default");
+    let out = armhil(&["sim", "--out", dir.to_str().unwrap()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("max|e| t>=0.5 s"),
+        "summary table missing:\n{stdout}"
+    );
+    let table = read_trajectory_csv(&dir.join("trajectory.csv")).unwrap();
+    assert_eq!(table.rows.len(), 2001);
+    let reference =
+        read_trajectory_csv(&common::reference_dir().join("traj_c_ctc_discrete_zoh.csv")).unwrap();
+    assert_eq!(
+        table.columns, reference.columns,
+        "same columns as the reference CSVs"
+    );
+    // e = q_des - q in every row.
+    let (q1, d1, e1) = (
+        table.column("q1").unwrap(),
+        table.column("q1_des").unwrap(),
+        table.column("e1").unwrap(),
+    );
+    for r in &table.rows {
+        assert!((r[d1] - r[q1] - r[e1]).abs() < 1e-12);
+    }
+    assert!(dir.join("trajectory_ideal.csv").is_file());
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["scenario"], "ctc_friction");
+    assert_eq!(
+        summary["plant"]["max_abs_error_after_0p5s_rad"]
+            .as_array()
+            .unwrap()
+            .len(),
+        6
+    );
+    assert!(summary["plant"]["friction_energy_j"][0].as_f64().unwrap() > 0.0);
+    assert_eq!(summary["plant"]["faults"]["non_finite_torque"], 0);
+    for png in ["joints.png", "errors.png", "torques.png"] {
+        assert!(is_png(&dir.join(png)), "{png} is not a PNG");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn open_loop_csv_has_the_reference_open_loop_columns() {
+    let dir = out_dir("open-loop");
+    let scenario =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/scenarios/open_loop_ideal.toml");
+    let out = armhil(&[
+        "sim",
+        scenario.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--no-plots",
+    ]);
+    assert!(out.status.success());
+    let table = read_trajectory_csv(&dir.join("trajectory.csv")).unwrap();
+    let reference =
+        read_trajectory_csv(&common::reference_dir().join("traj_a_open_loop.csv")).unwrap();
+    assert_eq!(table.columns, reference.columns);
+    assert!(!dir.join("joints.png").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn every_shipped_scenario_runs_clean() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/scenarios");
+    let mut count = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let mut setup = armhil::sim::load::<6>(&path).unwrap_or_else(|e| panic!("{e}"));
+            let record = armhil::sim::simulate(
+                &mut setup.plant,
+                &mut setup.controller,
+                &setup.settings,
+                &mut |_| {},
+            );
+            assert!(
+                record.faults.is_clean(),
+                "{}: {:?}",
+                path.display(),
+                record.faults
+            );
+            assert!(record
+                .rows
+                .iter()
+                .all(|r| r.q.iter().all(|x| x.is_finite())));
+            count += 1;
+        }
+    }
+    assert!(count >= 6);
+}
+
+fn bad_scenario(tag: &str, text: &str) -> (i32, String, PathBuf) {
+    let dir = out_dir(tag);
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("bad.toml");
+    std::fs::write(&path, text).unwrap();
+    let out_path = dir.join("out");
+    let out = armhil(&[
+        "sim",
+        path.to_str().unwrap(),
+        "--out",
+        out_path.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(
+        !out_path.exists(),
+        "nothing may be written on a config error"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+    (out.status.code().unwrap_or(-1), stderr, path)
+}
+
+fn ctc_text() -> String {
+    std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/scenarios/ctc_friction.toml"),
+    )
+    .unwrap()
+}
+
+#[test]
+fn bad_scenarios_exit_2_naming_field_and_value() {
+    let cases = [
+        (
+            ctc_text().replace("duration_s = 2.0", "duration_s = -2.0"),
+            vec!["duration_s", "-2.0", "positive"],
+        ),
+        (
+            ctc_text().replace(
+                "omega_n = [15.0, 15.0, 15.0, 25.0, 25.0, 30.0]",
+                "omega_n = [15.0, 15.0]",
+            ),
+            vec!["controller.omega_n", "6 numbers"],
+        ),
+        (
+            ctc_text().replace("friction = true", "friction = true\nfrction = 1"),
+            vec!["unknown field", "frction"],
+        ),
+        (
+            ctc_text().replace("friction = true", "friction = \"yes\""),
+            vec!["friction", "invalid type"],
+        ),
+        (
+            ctc_text().replace("kind = \"computed_torque\"", "kind = \"lqr\""),
+            vec!["unknown variant", "lqr"],
+        ),
+        (
+            ctc_text().replace("name = \"ctc_friction\"\n", ""),
+            vec!["missing field", "name"],
+        ),
+        (
+            ctc_text().replace(
+                "omega_n = [15.0, 15.0, 15.0, 25.0, 25.0, 30.0]",
+                "omega_n = [15.0, 15.0, 15.0, 25.0, 25.0, -30.0]",
+            ),
+            vec!["controller.omega_n[5]", "-30.0"],
+        ),
+        (
+            ctc_text() + "\n[plant_model]\narmature = [0.1, 0.1, 0.1, 0.1, 0.1, nan]\n",
+            vec!["plant_model.armature", "NaN"],
+        ),
+    ];
+    for (text, expected) in cases {
+        let (code, stderr, path) = bad_scenario("bad", &text);
+        assert_eq!(code, 2, "{stderr}");
+        assert!(
+            stderr.contains(path.to_str().unwrap()),
+            "file not named: {stderr}"
+        );
+        for e in expected {
+            assert!(stderr.contains(e), "{stderr:?} lacks {e:?}");
+        }
+    }
+    let out = armhil(&["sim", "/nonexistent/scenario.toml"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/scenario.toml"));
+}
+
+#[test]
+fn help_is_available_for_every_subcommand() {
+    for args in [
+        vec!["--help"],
+        vec!["sim", "--help"],
+        vec!["eval", "--help"],
+    ] {
+        let out = armhil(&args);
+        assert!(out.status.success());
+        assert!(String::from_utf8_lossy(&out.stdout).contains("Usage"));
+    }
+}
