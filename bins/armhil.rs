@@ -8,6 +8,9 @@ use clap::{Parser, Subcommand};
 use armhil::config::{self, ConfigError};
 use armhil::eval;
 
+#[path = "hil_args.rs"]
+mod hil_args;
+mod run_command;
 mod sim_command;
 
 /// Exit code for bad input (config, CLI arguments, data files).
@@ -26,6 +29,15 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run a scenario as hardware-in-the-loop: armhil-plant and armhil-controller as separate
+    /// processes over iceoryx2 (pinned to cores 0 and 1 by default), then print the report.
+    Run {
+        #[command(flatten)]
+        hil: hil_args::HilArgs,
+        /// Output folder; default out/<scenario>-hil.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Simulate a scenario offline (plant and controller in one process, as fast as possible)
     /// and write trajectory.csv, summary.json and PNG plots.
     Sim {
@@ -54,6 +66,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Command::Eval { model, states } => run_eval(&model, &states),
+        Command::Run { hil, out } => run_command::run(&hil, out.as_deref()),
         Command::Sim {
             scenario,
             out,

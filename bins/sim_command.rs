@@ -7,17 +7,8 @@ use std::time::Instant;
 use armhil::config::{ConfigError, RobotDescription, Scenario};
 use armhil::sim::{self, RunSummary, SimSetup, SimSummary};
 
-/// The default scenario, built in.
-const DEFAULT_SCENARIO: &str = include_str!("../configs/scenarios/ctc_friction.toml");
-const DEFAULT_SCENARIO_NAME: &str = "configs/scenarios/ctc_friction.toml (built in)";
-
 pub fn run(scenario_path: Option<&Path>, out: Option<&Path>, plots: bool) -> ExitCode {
-    let loaded = match scenario_path {
-        Some(path) => Scenario::load(path).map(|s| (s, path.to_path_buf())),
-        None => Scenario::parse(DEFAULT_SCENARIO, Path::new(DEFAULT_SCENARIO_NAME))
-            .map(|s| (s, PathBuf::from(DEFAULT_SCENARIO_NAME))),
-    };
-    let (scenario, origin) = match loaded {
+    let (scenario, origin) = match armhil::config::load_scenario(scenario_path) {
         Ok(x) => x,
         Err(e) => return super::bad_input(e),
     };

@@ -174,9 +174,13 @@ impl<const N: usize> Plant<N> {
         self.period_s
     }
 
-    /// Holds the arm where it is (the safe state after a fault): zero velocity.
-    pub fn brake(&mut self) {
+    /// One period with the brakes on (the safe state after a fault): the arm holds its
+    /// position at zero velocity while time advances.
+    pub fn step_braked(&mut self) {
         self.state.qd = JointVector::<N>::zeros();
+        self.state.t += self.period_s;
+        self.applied = JointVector::<N>::zeros();
+        self.mass_q = None;
         self.sense();
     }
 

@@ -24,12 +24,29 @@ pub fn column_names(dof: usize, with_reference: bool) -> Vec<String> {
     names
 }
 
-/// Writes the rows (shortest round-trip decimals) with a leading `#` comment line.
-pub fn write_trajectory_csv<const N: usize>(
-    path: &Path,
-    comment: &str,
-    rows: &[Row<N>],
-) -> std::io::Result<()> {
+/// Appends one row's fields (shortest round-trip decimals, comma-separated, no newline)
+/// in the order of [`column_names`].
+pub fn format_row<const N: usize>(row: &Row<N>, line: &mut String) {
+    use std::fmt::Write as _;
+    let _ = write!(line, "{}", row.t);
+    let mut push = |values: &[f64]| {
+        for v in values {
+            let _ = write!(line, ",{v}");
+        }
+    };
+    push(row.q.as_slice());
+    push(row.qd.as_slice());
+    push(row.tau.as_slice());
+    if let Some(d) = &row.desired {
+        push(d.q.as_slice());
+        push(d.qd.as_slice());
+        push(d.qdd.as_slice());
+        push((d.q - row.q).as_slice());
+    }
+}
+
+/// Writes the rows with a leading `#` comment line and the header.
+pub fn write_trajectory_csv<const N: usize>(path: &Path, comment: &str, rows: &[Row<N>]) -> std::io::Result<()> {
     let with_reference = rows.first().is_some_and(|r| r.desired.is_some());
     let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
     writeln!(out, "# {}", comment.replace('\n', " "))?;
@@ -37,22 +54,7 @@ pub fn write_trajectory_csv<const N: usize>(
     let mut line = String::with_capacity(64 * 8);
     for row in rows {
         line.clear();
-        line.push_str(&row.t.to_string());
-        let mut push = |values: &[f64]| {
-            for v in values {
-                line.push(',');
-                line.push_str(&v.to_string());
-            }
-        };
-        push(row.q.as_slice());
-        push(row.qd.as_slice());
-        push(row.tau.as_slice());
-        if let Some(d) = &row.desired {
-            push(d.q.as_slice());
-            push(d.qd.as_slice());
-            push(d.qdd.as_slice());
-            push((d.q - row.q).as_slice());
-        }
+        format_row(row, &mut line);
         writeln!(out, "{line}")?;
     }
     out.into_inner().map_err(|e| e.into_error())?.sync_all()

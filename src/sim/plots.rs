@@ -9,7 +9,7 @@ use super::run::RunRecord;
 
 static FONT: Once = Once::new();
 
-fn register_font() {
+pub(crate) fn register_font() {
     FONT.call_once(|| {
         // The embedded font is valid; a failure would only mean text-less plots.
         let _ = plotters::style::register_font(

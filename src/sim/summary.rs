@@ -2,7 +2,7 @@
 
 use serde::Serialize;
 
-use super::run::RunRecord;
+use super::run::{Row, RunRecord};
 use crate::plant::FaultCounters;
 
 /// Start of the window over which tracking errors are summarised, s (after the initial
@@ -27,45 +27,73 @@ pub struct RunSummary {
 
 impl RunSummary {
     pub fn of<const N: usize>(record: &RunRecord<N>) -> Self {
-        let window: Vec<_> = record
-            .rows
-            .iter()
-            .filter(|r| r.t >= ERROR_WINDOW_START_S - 1e-12)
-            .collect();
-        let has_reference = record.rows.first().is_some_and(|r| r.desired.is_some());
-        let errors = |f: &dyn Fn(&[f64]) -> f64| -> Option<Vec<f64>> {
-            (has_reference && !window.is_empty()).then(|| {
-                (0..N)
-                    .map(|i| {
-                        let e: Vec<f64> = window
-                            .iter()
-                            .map(|r| r.desired.map_or(0.0, |d| d.q[i] - r.q[i]))
-                            .collect();
-                        f(&e)
-                    })
-                    .collect()
-            })
-        };
-        let last = record.rows.last();
+        let mut acc = SummaryAccumulator::<N>::new();
+        for row in &record.rows {
+            acc.add(row);
+        }
+        acc.finish(&record.faults, &record.friction_work)
+    }
+}
+
+/// Builds a [`RunSummary`] row by row, without keeping the rows (long HIL runs).
+#[derive(Clone, Debug)]
+pub struct SummaryAccumulator<const N: usize> {
+    has_reference: Option<bool>,
+    max_abs_error: [f64; N],
+    sum_sq_error: [f64; N],
+    window_rows: u64,
+    peak_torque: [f64; N],
+    last: Option<Row<N>>,
+}
+
+impl<const N: usize> Default for SummaryAccumulator<N> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<const N: usize> SummaryAccumulator<N> {
+    pub fn new() -> Self {
+        SummaryAccumulator {
+            has_reference: None,
+            max_abs_error: [0.0; N],
+            sum_sq_error: [0.0; N],
+            window_rows: 0,
+            peak_torque: [0.0; N],
+            last: None,
+        }
+    }
+
+    #[inline]
+    pub fn add(&mut self, row: &Row<N>) {
+        self.has_reference.get_or_insert(row.desired.is_some());
+        for i in 0..N {
+            self.peak_torque[i] = self.peak_torque[i].max(row.tau[i].abs());
+        }
+        if let Some(d) = &row.desired {
+            if row.t >= ERROR_WINDOW_START_S - 1e-12 {
+                self.window_rows += 1;
+                for i in 0..N {
+                    let e = d.q[i] - row.q[i];
+                    self.max_abs_error[i] = self.max_abs_error[i].max(e.abs());
+                    self.sum_sq_error[i] += e * e;
+                }
+            }
+        }
+        self.last = Some(*row);
+    }
+
+    pub fn finish(&self, faults: &FaultCounters, friction_work: &crate::dynamics::JointVector<N>) -> RunSummary {
+        let errors = self.has_reference == Some(true) && self.window_rows > 0;
         RunSummary {
-            max_abs_error_after_0p5s_rad: errors(&|e| {
-                e.iter().fold(0.0_f64, |m, x| m.max(x.abs()))
-            }),
-            rms_error_after_0p5s_rad: errors(&|e| {
-                (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt()
-            }),
-            peak_abs_torque_nm: (0..N)
-                .map(|i| {
-                    record
-                        .rows
-                        .iter()
-                        .fold(0.0_f64, |m, r| m.max(r.tau[i].abs()))
-                })
-                .collect(),
-            friction_energy_j: record.friction_work.as_slice().to_vec(),
-            final_q: last.map_or(vec![], |r| r.q.as_slice().to_vec()),
-            final_qd: last.map_or(vec![], |r| r.qd.as_slice().to_vec()),
-            faults: record.faults,
+            max_abs_error_after_0p5s_rad: errors.then(|| self.max_abs_error.to_vec()),
+            rms_error_after_0p5s_rad: errors
+                .then(|| self.sum_sq_error.iter().map(|s| (s / self.window_rows as f64).sqrt()).collect()),
+            peak_abs_torque_nm: self.peak_torque.to_vec(),
+            friction_energy_j: friction_work.as_slice().to_vec(),
+            final_q: self.last.map_or(vec![], |r| r.q.as_slice().to_vec()),
+            final_qd: self.last.map_or(vec![], |r| r.qd.as_slice().to_vec()),
+            faults: *faults,
         }
     }
 }

@@ -1,0 +1,60 @@
+//! armhil-controller: the scenario's controller as its own process, answering the plant.
+
+use std::process::ExitCode;
+
+use clap::Parser;
+
+#[path = "hil_args.rs"]
+mod hil_args;
+
+use armhil::hil::FaultInjection;
+use hil_args::{exit, HilArgs};
+
+/// Run the scenario's built-in controller (computed torque, PD + gravity, open loop) against
+/// an armhil-plant on the same prefix. Exits when the plant finishes, dies or stalls.
+#[derive(Parser)]
+#[command(name = "armhil-controller", version, about)]
+struct Cli {
+    #[command(flatten)]
+    hil: HilArgs,
+    /// Misbehave on purpose (tests): nan:TICK, inf:TICK, huge:TICK, old-seq:TICK,
+    /// stall:TICK:MS, abort:TICK.
+    #[arg(long)]
+    inject: Option<FaultInjection>,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    armhil::timing::install_stop_handler();
+    let (scenario, robot, origin) = match cli.hil.load() {
+        Ok(x) => x,
+        Err(e) => {
+            eprintln!("armhil-controller: error: {e}");
+            return ExitCode::from(exit::BAD_INPUT);
+        }
+    };
+    let mut setup = match armhil::sim::build_for::<6>(&scenario, robot, &origin) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("armhil-controller: error: {e}");
+            return ExitCode::from(exit::BAD_INPUT);
+        }
+    };
+    let options = armhil::hil::ControllerRunOptions {
+        domain: cli.hil.domain.clone(),
+        prefix: cli.hil.prefix.clone(),
+        hil: scenario.hil.clone(),
+        inject: cli.inject,
+    };
+    match armhil::hil::run_controller(&mut setup.controller, &options) {
+        Ok(outcome) => {
+            let (message, is_error) = outcome.describe(&options.prefix, &options.hil);
+            eprintln!("armhil-controller: {message}");
+            ExitCode::from(if is_error { exit::PEER } else { exit::OK })
+        }
+        Err(e) => {
+            eprintln!("armhil-controller: error: {e}");
+            ExitCode::from(exit::BAD_INPUT)
+        }
+    }
+}

@@ -1,0 +1,157 @@
+//! Command-line options shared by armhil-plant, armhil-controller and `armhil run`.
+// Each binary uses a different part of this module.
+#![allow(dead_code)]
+
+use std::ffi::OsString;
+use std::path::PathBuf;
+
+use clap::{Args, ValueEnum};
+
+use armhil::config::{self, ConfigError, HilMode, RobotDescription, Scenario};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ModeArg {
+    Realtime,
+    Lockstep,
+}
+
+#[derive(Args, Clone, Debug)]
+pub struct HilArgs {
+    /// Scenario file (configs/scenarios/*.toml); the built-in ctc_friction scenario when absent.
+    pub scenario: Option<PathBuf>,
+    /// Service prefix: plant and controller meet under armhil/<prefix>/ (machine-wide).
+    #[arg(long, default_value = "default")]
+    pub prefix: String,
+    /// iceoryx2 domain (file-name prefix of its shared memory); peers must use the same one.
+    #[arg(long, default_value = armhil::transport::DEFAULT_DOMAIN)]
+    pub domain: String,
+    /// Override the scenario's [hil] mode.
+    #[arg(long, value_enum)]
+    pub mode: Option<ModeArg>,
+    /// Override the scenario's duration, s.
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Override the torque deadline after each state, µs.
+    #[arg(long)]
+    pub deadline_us: Option<u64>,
+    /// Override the required deadline compliance, %.
+    #[arg(long)]
+    pub require: Option<f64>,
+    /// Spin instead of blocking on events (dedicated cores only).
+    #[arg(long)]
+    pub busy_poll: bool,
+    /// Apply no real-time settings (no pinning, SCHED_FIFO, mlockall or PM-QoS).
+    #[arg(long)]
+    pub no_rt: bool,
+    /// Override the plant's CPU.
+    #[arg(long)]
+    pub plant_cpu: Option<usize>,
+    /// Override the controller's CPU.
+    #[arg(long)]
+    pub controller_cpu: Option<usize>,
+}
+
+impl HilArgs {
+    /// Loads the scenario, applies the overrides and loads its robot.
+    pub fn load(&self) -> Result<(Scenario, RobotDescription, PathBuf), ConfigError> {
+        let (mut scenario, origin) = config::load_scenario(self.scenario.as_deref())?;
+        let h = &mut scenario.hil;
+        if let Some(mode) = self.mode {
+            h.mode = match mode {
+                ModeArg::Realtime => HilMode::Realtime,
+                ModeArg::Lockstep => HilMode::Lockstep,
+            };
+        }
+        if let Some(d) = self.deadline_us {
+            h.deadline_us = d;
+        }
+        if let Some(r) = self.require {
+            h.required_compliance_percent = r;
+        }
+        if self.busy_poll {
+            h.busy_poll = true;
+        }
+        if self.no_rt {
+            h.plant_cpu = None;
+            h.controller_cpu = None;
+            h.plant_priority = None;
+            h.controller_priority = None;
+            h.lock_memory = false;
+            h.cpu_dma_latency = false;
+        }
+        if self.plant_cpu.is_some() {
+            h.plant_cpu = self.plant_cpu;
+        }
+        if self.controller_cpu.is_some() {
+            h.controller_cpu = self.controller_cpu;
+        }
+        if let Some(d) = self.duration {
+            scenario.duration_s = d;
+        }
+        // Re-check what the overrides may have broken.
+        let text_check = (scenario.duration_s > 0.0 && scenario.duration_s.is_finite())
+            .then_some(())
+            .ok_or_else(|| config::FieldError::new("--duration", scenario.duration_s, "must be positive").in_file(&origin));
+        text_check?;
+        if scenario.hil.deadline_us == 0 || scenario.hil.deadline_us as f64 > scenario.period_s * 1e6 {
+            return Err(config::FieldError::new("--deadline-us", scenario.hil.deadline_us, "must be within the control period").in_file(&origin));
+        }
+        if !(0.0..=100.0).contains(&scenario.hil.required_compliance_percent) {
+            return Err(config::FieldError::new("--require", scenario.hil.required_compliance_percent, "must be 0 to 100").in_file(&origin));
+        }
+        armhil::wire::validate_prefix(&self.prefix)
+            .map_err(|reason| config::FieldError { field: "--prefix".into(), value: format!("{:?}", self.prefix), reason }.in_file(&origin))?;
+        armhil::transport::domain_config(&self.domain)
+            .map_err(|reason| config::FieldError { field: "--domain".into(), value: format!("{:?}", self.domain), reason }.in_file(&origin))?;
+        let robot = scenario.load_robot()?;
+        if robot.dof() != armhil::wire::JOINTS {
+            return Err(ConfigError::Unsupported {
+                file: origin.clone(),
+                what: format!("{} joints over the wire (ABI v{} carries {})", robot.dof(), armhil::wire::ABI_VERSION, armhil::wire::JOINTS),
+            });
+        }
+        Ok((scenario, robot, origin))
+    }
+
+    /// The same options as arguments for a child process.
+    pub fn to_args(&self) -> Vec<OsString> {
+        let mut args: Vec<OsString> = Vec::new();
+        if let Some(s) = &self.scenario {
+            args.push(s.into());
+        }
+        args.extend(["--prefix".into(), self.prefix.clone().into()]);
+        args.extend(["--domain".into(), self.domain.clone().into()]);
+        if let Some(m) = self.mode {
+            args.extend(["--mode".into(), if m == ModeArg::Realtime { "realtime" } else { "lockstep" }.into()]);
+        }
+        let mut push = |flag: &str, value: Option<String>| {
+            if let Some(v) = value {
+                args.extend([flag.into(), v.into()]);
+            }
+        };
+        push("--duration", self.duration.map(|d| d.to_string()));
+        push("--deadline-us", self.deadline_us.map(|d| d.to_string()));
+        push("--require", self.require.map(|d| d.to_string()));
+        push("--plant-cpu", self.plant_cpu.map(|d| d.to_string()));
+        push("--controller-cpu", self.controller_cpu.map(|d| d.to_string()));
+        if self.busy_poll {
+            args.push("--busy-poll".into());
+        }
+        if self.no_rt {
+            args.push("--no-rt".into());
+        }
+        args
+    }
+}
+
+/// Exit codes shared by the HIL binaries.
+pub mod exit {
+    /// Run complete, compliance met.
+    pub const OK: u8 = 0;
+    /// Run complete, compliance below the requirement (or interrupted).
+    pub const COMPLIANCE: u8 = 1;
+    /// Bad input: config, CLI, wire peer.
+    pub const BAD_INPUT: u8 = 2;
+    /// The peer died, stalled or never came.
+    pub const PEER: u8 = 3;
+}

@@ -1,0 +1,68 @@
+//! armhil-plant: the quasi-physical plant at 1 kHz, owning the clock, over iceoryx2.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Parser;
+
+#[path = "hil_args.rs"]
+mod hil_args;
+
+use hil_args::{exit, HilArgs};
+
+/// Run the plant of a scenario; a controller (armhil-controller or your own) connects on the
+/// same prefix. Writes trajectory.csv, report.json, *.hgrm and latency.png, prints the report.
+#[derive(Parser)]
+#[command(name = "armhil-plant", version, about)]
+struct Cli {
+    #[command(flatten)]
+    hil: HilArgs,
+    /// Output folder; default out/<scenario>-hil.
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    armhil::timing::install_stop_handler();
+    let (scenario, robot, origin) = match cli.hil.load() {
+        Ok(x) => x,
+        Err(e) => {
+            eprintln!("armhil-plant: error: {e}");
+            return ExitCode::from(exit::BAD_INPUT);
+        }
+    };
+    let setup = match armhil::sim::build_for::<6>(&scenario, robot, &origin) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("armhil-plant: error: {e}");
+            return ExitCode::from(exit::BAD_INPUT);
+        }
+    };
+    let out_dir = cli.out.unwrap_or_else(|| PathBuf::from("out").join(format!("{}-hil", scenario.name)));
+    let options = armhil::hil::PlantRunOptions {
+        domain: cli.hil.domain.clone(),
+        prefix: cli.hil.prefix.clone(),
+        out_dir,
+        hil: scenario.hil.clone(),
+    };
+    eprintln!(
+        "armhil-plant: {} on prefix {:?}, {:?}, {} s; waiting for a controller",
+        scenario.name, options.prefix, options.hil.mode, scenario.duration_s
+    );
+    match armhil::hil::run_plant(setup, &options) {
+        Ok(report) => {
+            println!("{}", report.text());
+            println!("wrote {}", options.out_dir.display());
+            ExitCode::from(if report.passed { exit::OK } else { exit::COMPLIANCE })
+        }
+        Err(e) => {
+            eprintln!("armhil-plant: error: {e}");
+            ExitCode::from(match e {
+                armhil::hil::HilError::NoController { .. } => exit::PEER,
+                armhil::hil::HilError::Io { .. } => 1,
+                _ => exit::BAD_INPUT,
+            })
+        }
+    }
+}

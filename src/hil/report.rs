@@ -1,0 +1,275 @@
+//! The HIL report: deadline compliance, latency percentiles, .hgrm files and a latency plot.
+
+use std::path::Path;
+
+use plotters::prelude::*;
+use serde::Serialize;
+
+use super::plant_loop::TickCounters;
+use super::HilError;
+use crate::config::{HilConfig, HilMode};
+use crate::record::RecordingSummary;
+use crate::sim::RunSummary;
+use crate::timing::{table_header, LatencyHistogram, RtGuard};
+
+/// The four histograms of a run.
+#[derive(Clone, Debug)]
+pub(super) struct LatencySet {
+    pub round_trip: LatencyHistogram,
+    pub wake_lateness: LatencyHistogram,
+    pub step_compute: LatencyHistogram,
+    pub controller_compute: LatencyHistogram,
+}
+
+impl LatencySet {
+    pub fn new() -> Self {
+        LatencySet {
+            round_trip: LatencyHistogram::new("round_trip"),
+            wake_lateness: LatencyHistogram::new("plant_wake_lateness"),
+            step_compute: LatencyHistogram::new("plant_step_compute"),
+            controller_compute: LatencyHistogram::new("controller_compute"),
+        }
+    }
+
+    fn all(&self) -> [&LatencyHistogram; 4] {
+        [&self.round_trip, &self.wake_lateness, &self.step_compute, &self.controller_compute]
+    }
+}
+
+/// Percentiles of one histogram, µs.
+#[derive(Clone, Debug, Serialize)]
+pub struct LatencySummary {
+    pub name: String,
+    pub count: u64,
+    pub p50_us: f64,
+    pub p90_us: f64,
+    pub p99_us: f64,
+    pub p99_9_us: f64,
+    pub p99_99_us: f64,
+    pub max_us: f64,
+    /// The table row as printed.
+    #[serde(skip)]
+    pub row: String,
+}
+
+impl LatencySummary {
+    fn of(h: &LatencyHistogram) -> Self {
+        LatencySummary {
+            name: h.name.to_string(),
+            count: h.count(),
+            p50_us: h.percentile_us(50.0),
+            p90_us: h.percentile_us(90.0),
+            p99_us: h.percentile_us(99.0),
+            p99_9_us: h.percentile_us(99.9),
+            p99_99_us: h.percentile_us(99.99),
+            max_us: h.max_us(),
+            row: h.table_row(),
+        }
+    }
+}
+
+/// Everything a HIL run reports (`report.json`).
+#[derive(Clone, Debug, Serialize)]
+pub struct HilReport {
+    pub scenario: String,
+    pub prefix: String,
+    pub mode: HilMode,
+    pub period_s: f64,
+    pub deadline_us: u64,
+    pub ticks: u64,
+    /// Ticks whose torque arrived in time.
+    pub answered: u64,
+    pub missed: u64,
+    /// `answered / ticks`, %.
+    pub compliance_percent: f64,
+    pub required_compliance_percent: f64,
+    pub passed: bool,
+    pub stale_torques: u64,
+    pub invalid_torques: u64,
+    pub overrun_ticks: u64,
+    pub faults_entered: u64,
+    pub faulted_ticks: u64,
+    pub resumed: u64,
+    pub controller_deaths_seen: u64,
+    pub interrupted: bool,
+    pub recording_path: String,
+    pub rows_written: u64,
+    pub rows_dropped: u64,
+    pub latency: Vec<LatencySummary>,
+    pub plant: RunSummary,
+    pub rt_applied: Vec<String>,
+    pub rt_warnings: Vec<String>,
+}
+
+impl HilReport {
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn new(
+        scenario: &str,
+        prefix: &str,
+        hil: &HilConfig,
+        period_s: f64,
+        c: &TickCounters,
+        latency: &LatencySet,
+        plant: RunSummary,
+        recording: RecordingSummary,
+        rt: RtGuard,
+    ) -> Self {
+        let compliance = if c.ticks > 0 { 100.0 * c.answered as f64 / c.ticks as f64 } else { 0.0 };
+        HilReport {
+            scenario: scenario.to_string(),
+            prefix: prefix.to_string(),
+            mode: hil.mode,
+            period_s,
+            deadline_us: hil.deadline_us,
+            ticks: c.ticks,
+            answered: c.answered,
+            missed: c.missed,
+            compliance_percent: compliance,
+            required_compliance_percent: hil.required_compliance_percent,
+            passed: compliance >= hil.required_compliance_percent && !c.interrupted,
+            stale_torques: c.stale_torques,
+            invalid_torques: c.invalid_torques,
+            overrun_ticks: c.overrun_ticks,
+            faults_entered: c.faults_entered,
+            faulted_ticks: c.faulted_ticks,
+            resumed: c.resumed,
+            controller_deaths_seen: c.controller_deaths_seen,
+            interrupted: c.interrupted,
+            recording_path: recording.path.display().to_string(),
+            rows_written: recording.rows_written,
+            rows_dropped: recording.rows_dropped,
+            latency: latency.all().iter().map(|h| LatencySummary::of(h)).collect(),
+            plant,
+            rt_applied: rt.applied.clone(),
+            rt_warnings: rt.warnings.clone(),
+        }
+    }
+
+    /// The report as printed at the end of a run.
+    pub fn text(&self) -> String {
+        let mut lines = vec![
+            format!(
+                "armhil HIL report: {} ({:?}, prefix {}, period {} ms, deadline {} us)",
+                self.scenario,
+                self.mode,
+                self.prefix,
+                self.period_s * 1e3,
+                self.deadline_us
+            ),
+            format!(
+                "ticks {}  answered in time {}  missed {}  compliance {:.3} % (required {:.1} %): {}",
+                self.ticks,
+                self.answered,
+                self.missed,
+                self.compliance_percent,
+                self.required_compliance_percent,
+                if self.passed { "PASS" } else { "FAIL" }
+            ),
+            format!(
+                "stale torques {}  invalid torques {}  overrun ticks {}  faults {} ({} ticks braked, {} resumed)  controller deaths seen {}",
+                self.stale_torques,
+                self.invalid_torques,
+                self.overrun_ticks,
+                self.faults_entered,
+                self.faulted_ticks,
+                self.resumed,
+                self.controller_deaths_seen
+            ),
+            table_header(),
+        ];
+        lines.extend(self.latency.iter().map(|l| l.row.clone()));
+        if let Some(e) = &self.plant.max_abs_error_after_0p5s_rad {
+            lines.push(format!(
+                "max |e| after 0.5 s [rad]: {}",
+                e.iter().map(|x| format!("{x:.2e}")).collect::<Vec<_>>().join(" ")
+            ));
+        }
+        lines.push(format!(
+            "recording: {} rows written to {}, {} dropped{}",
+            self.rows_written,
+            self.recording_path,
+            self.rows_dropped,
+            if self.interrupted { " (run interrupted)" } else { "" }
+        ));
+        if !self.rt_warnings.is_empty() {
+            lines.push(format!("RT settings not applied: {}", self.rt_warnings.join("; ")));
+        }
+        lines.join("\n")
+    }
+
+    /// Writes report.json, one .hgrm per histogram and latency.png into `dir`.
+    pub(super) fn write(&self, dir: &Path, latency: &LatencySet) -> Result<(), HilError> {
+        let io = |path: &Path, source| HilError::Io {
+            path: path.to_path_buf(),
+            source,
+        };
+        let json_path = dir.join("report.json");
+        let json = serde_json::to_string_pretty(self).expect("report serialises");
+        std::fs::write(&json_path, json + "\n").map_err(|e| io(&json_path, e))?;
+        for h in latency.all() {
+            let path = dir.join(format!("{}.hgrm", h.name));
+            std::fs::write(&path, h.to_hgrm()).map_err(|e| io(&path, e))?;
+        }
+        let png = dir.join("latency.png");
+        plot_latency(&png, latency).map_err(|e| HilError::Io {
+            path: png.clone(),
+            source: std::io::Error::other(e),
+        })
+    }
+}
+
+/// Percentile-distribution plot (x: 1/(1-p) on a log axis, as HdrHistogram's plotter).
+fn plot_latency(path: &Path, latency: &LatencySet) -> Result<(), String> {
+    crate::sim::plots::register_font();
+    let err = |e: &dyn std::fmt::Display| format!("{e}");
+    let root = BitMapBackend::new(path, (1200, 700)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let series: Vec<(&str, Vec<(f64, f64)>)> = latency
+        .all()
+        .iter()
+        .filter(|h| h.count() > 0)
+        .map(|h| {
+            let points = h
+                .histogram
+                .iter_quantiles(4)
+                .filter(|v| v.quantile_iterated_to() < 1.0)
+                .map(|v| (1.0 / (1.0 - v.quantile_iterated_to()), (v.value_iterated_to() as f64 / 1e3).max(0.01)))
+                .collect();
+            (h.name, points)
+        })
+        .collect();
+    let y_max = series
+        .iter()
+        .flat_map(|(_, p)| p.iter().map(|x| x.1))
+        .fold(1.0_f64, f64::max)
+        * 1.5;
+    let mut chart = ChartBuilder::on(&root)
+        .caption("HIL latency distribution", ("sans-serif", 26))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d((1.0_f64..1e5_f64).log_scale(), (0.01_f64..y_max).log_scale())
+        .map_err(|e| err(&e))?;
+    chart
+        .configure_mesh()
+        .x_desc("percentile (x = 1/(1-p): 10 = p90, 100 = p99, 1000 = p99.9)")
+        .y_desc("latency [us]")
+        .draw()
+        .map_err(|e| err(&e))?;
+    let colors = [RGBColor(31, 119, 180), RGBColor(214, 39, 40), RGBColor(44, 160, 44), RGBColor(148, 103, 189)];
+    for ((name, points), color) in series.into_iter().zip(colors) {
+        chart
+            .draw_series(LineSeries::new(points, color.stroke_width(2)))
+            .map_err(|e| err(&e))?
+            .label(name)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| err(&e))?;
+    root.present().map_err(|e| err(&e))
+}

@@ -1,0 +1,77 @@
+//! Real-time process settings: CPU affinity, SCHED_FIFO, mlockall and PM-QoS
+//! (/dev/cpu_dma_latency). Each is applied when permitted; otherwise a warning says why.
+
+use std::io::Write;
+
+/// What to ask of the OS.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct RtOptions {
+    /// Pin the process to this CPU.
+    pub cpu: Option<usize>,
+    /// SCHED_FIFO priority (1-99); `None` keeps SCHED_OTHER.
+    pub fifo_priority: Option<i32>,
+    /// mlockall(MCL_CURRENT | MCL_FUTURE): no page faults in the loop.
+    pub lock_memory: bool,
+    /// Hold /dev/cpu_dma_latency at 0 for the run (idle cores stay out of deep sleep).
+    pub cpu_dma_latency_zero: bool,
+}
+
+/// Keeps the settings that must be held for the run (the PM-QoS file descriptor).
+#[derive(Debug, Default)]
+pub struct RtGuard {
+    _dma_latency: Option<std::fs::File>,
+    /// One line per setting that could not be applied.
+    pub warnings: Vec<String>,
+    /// One line per setting applied.
+    pub applied: Vec<String>,
+}
+
+/// Applies `options` to the calling thread/process.
+pub fn apply(options: &RtOptions) -> RtGuard {
+    let mut guard = RtGuard::default();
+    if let Some(cpu) = options.cpu {
+        // SAFETY: cpu_set_t is plain data; the calls only read it.
+        let rc = unsafe {
+            let mut set: libc::cpu_set_t = std::mem::zeroed();
+            libc::CPU_SET(cpu, &mut set);
+            libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set)
+        };
+        if rc == 0 {
+            guard.applied.push(format!("pinned to CPU {cpu}"));
+        } else {
+            guard.warnings.push(format!("cannot pin to CPU {cpu}: {}", std::io::Error::last_os_error()));
+        }
+    }
+    if let Some(priority) = options.fifo_priority {
+        let param = libc::sched_param { sched_priority: priority };
+        // SAFETY: valid sched_param for the calling thread.
+        let rc = unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) };
+        if rc == 0 {
+            guard.applied.push(format!("SCHED_FIFO priority {priority}"));
+        } else {
+            guard.warnings.push(format!("cannot set SCHED_FIFO {priority}: {}", std::io::Error::last_os_error()));
+        }
+    }
+    if options.lock_memory {
+        // SAFETY: plain syscall.
+        let rc = unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) };
+        if rc == 0 {
+            guard.applied.push("memory locked (mlockall)".into());
+        } else {
+            guard.warnings.push(format!("cannot lock memory: {}", std::io::Error::last_os_error()));
+        }
+    }
+    if options.cpu_dma_latency_zero {
+        match std::fs::OpenOptions::new().write(true).open("/dev/cpu_dma_latency") {
+            Ok(mut f) => match f.write_all(&0i32.to_ne_bytes()) {
+                Ok(()) => {
+                    guard.applied.push("/dev/cpu_dma_latency held at 0".into());
+                    guard._dma_latency = Some(f);
+                }
+                Err(e) => guard.warnings.push(format!("cannot write /dev/cpu_dma_latency: {e}")),
+            },
+            Err(e) => guard.warnings.push(format!("cannot open /dev/cpu_dma_latency: {e}")),
+        }
+    }
+    guard
+}

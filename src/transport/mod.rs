@@ -1,0 +1,364 @@
+//! iceoryx2 setup for both sides, the wait strategies and peer liveness.
+//!
+//! Neither side busy-polls by default: after publishing, a side notifies the peer's event
+//! service, and the peer blocks in `Listener::timed_wait` (µs-resolution timeout). With
+//! `busy_poll` a side spins on its subscriber instead (for a dedicated core; never under
+//! SCHED_FIFO, which the kernel throttles).
+
+mod domain;
+mod liveness;
+
+pub use domain::{domain_config, remove_domain, DEFAULT_DOMAIN};
+pub use liveness::{cleanup_dead_nodes, peer_state, PeerState};
+
+use std::time::Duration;
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+
+use crate::timing::monotonic_ns;
+use crate::wire::{self, ServiceNames, StateSample, TorqueSample, ABI_VERSION, SETTINGS};
+
+/// Why the transport could not be set up.
+#[derive(Debug, thiserror::Error)]
+pub enum TransportSetupError {
+    /// The prefix is not a valid service-name part.
+    #[error("{0}")]
+    BadPrefix(String),
+    /// iceoryx2 could not create the node.
+    #[error("cannot create iceoryx2 node {name}: {reason}")]
+    Node { name: String, reason: String },
+    /// A service exists with another payload type or size: a peer of another armhil wire
+    /// version (or a foreign program) uses this prefix.
+    #[error("service {service} exists with an incompatible payload (expected {expected}, {size} bytes): is a peer of another armhil wire version using this prefix? ({reason})")]
+    IncompatibleWire {
+        service: String,
+        expected: &'static str,
+        size: usize,
+        reason: String,
+    },
+    /// A service could not be opened or created.
+    #[error("cannot open or create service {service}: {reason}")]
+    Service { service: String, reason: String },
+    /// Another plant already publishes on this prefix.
+    #[error("another armhil-plant is already running on prefix {prefix:?} (only one plant per prefix)")]
+    SecondPlant { prefix: String },
+    /// Another controller already publishes on this prefix.
+    #[error("another controller is already connected on prefix {prefix:?} (only one controller per prefix)")]
+    SecondController { prefix: String },
+    /// A port could not be created.
+    #[error("cannot create a port on {service}: {reason}")]
+    Port { service: String, reason: String },
+}
+
+fn node(name: &str, domain: &str) -> Result<Node<ipc::Service>, TransportSetupError> {
+    let err = |reason: String| TransportSetupError::Node {
+        name: name.to_string(),
+        reason,
+    };
+    set_log_level(LogLevel::Error);
+    let config = domain_config(domain).map_err(TransportSetupError::BadPrefix)?;
+    let node_name = NodeName::new(name).map_err(|e| err(format!("{e:?}")))?;
+    let node = NodeBuilder::new()
+        .name(&node_name)
+        .config(&config)
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .map_err(|e| err(format!("{e:?}")))?;
+    // Stale shared memory of a killed run goes first.
+    let _ = node.try_cleanup_dead_nodes();
+    Ok(node)
+}
+
+fn service_name(name: &str) -> Result<ServiceName, TransportSetupError> {
+    ServiceName::new(name).map_err(|e| TransportSetupError::Service {
+        service: name.to_string(),
+        reason: format!("{e:?}"),
+    })
+}
+
+fn pubsub_error<T>(service: &str, expected: &'static str, e: impl std::fmt::Debug) -> TransportSetupError {
+    let reason = format!("{e:?}");
+    if reason.contains("IncompatibleTypes") {
+        TransportSetupError::IncompatibleWire {
+            service: service.to_string(),
+            expected,
+            size: std::mem::size_of::<T>(),
+            reason,
+        }
+    } else {
+        TransportSetupError::Service {
+            service: service.to_string(),
+            reason,
+        }
+    }
+}
+
+type PubSub<T> = iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>;
+type EventService = iceoryx2::service::port_factory::event::PortFactory<ipc::Service>;
+
+fn state_service(node: &Node<ipc::Service>, names: &ServiceNames) -> Result<PubSub<StateSample>, TransportSetupError> {
+    node.service_builder(&service_name(&names.state)?)
+        .publish_subscribe::<StateSample>()
+        .subscriber_max_buffer_size(SETTINGS.subscriber_buffer)
+        .history_size(SETTINGS.history)
+        .max_publishers(SETTINGS.max_state_publishers)
+        .max_subscribers(SETTINGS.max_subscribers)
+        .max_nodes(SETTINGS.max_nodes)
+        .open_or_create()
+        .map_err(|e| pubsub_error::<StateSample>(&names.state, wire::STATE_TYPE_NAME, e))
+}
+
+fn torque_service(node: &Node<ipc::Service>, names: &ServiceNames) -> Result<PubSub<TorqueSample>, TransportSetupError> {
+    node.service_builder(&service_name(&names.torque)?)
+        .publish_subscribe::<TorqueSample>()
+        .subscriber_max_buffer_size(SETTINGS.subscriber_buffer)
+        .history_size(SETTINGS.history)
+        .max_publishers(SETTINGS.max_torque_publishers)
+        .max_subscribers(SETTINGS.max_subscribers)
+        .max_nodes(SETTINGS.max_nodes)
+        .open_or_create()
+        .map_err(|e| pubsub_error::<TorqueSample>(&names.torque, wire::TORQUE_TYPE_NAME, e))
+}
+
+fn event_service(node: &Node<ipc::Service>, name: &str) -> Result<EventService, TransportSetupError> {
+    node.service_builder(&service_name(name)?)
+        .event()
+        .max_notifiers(SETTINGS.max_event_ports)
+        .max_listeners(SETTINGS.max_event_ports)
+        .max_nodes(SETTINGS.max_nodes)
+        .event_id_max_value(wire::EVENT_PEER_DEAD)
+        .notifier_dead_event(EventId::new(wire::EVENT_PEER_DEAD))
+        .disable_notifier_created_event()
+        .disable_notifier_dropped_event()
+        .open_or_create()
+        .map_err(|e| TransportSetupError::Service {
+            service: name.to_string(),
+            reason: format!("{e:?}"),
+        })
+}
+
+fn port_error(service: &str, e: impl std::fmt::Debug) -> TransportSetupError {
+    TransportSetupError::Port {
+        service: service.to_string(),
+        reason: format!("{e:?}"),
+    }
+}
+
+/// Waits on `listener` (or spins) until `done()` or the absolute time `deadline_ns`; returns
+/// whether a peer-dead event arrived.
+fn wait_until<F: FnMut() -> bool>(listener: &Listener<ipc::Service>, deadline_ns: u64, busy_poll: bool, mut done: F) -> (bool, bool) {
+    let mut peer_dead = false;
+    loop {
+        if done() {
+            return (true, peer_dead);
+        }
+        let now = monotonic_ns();
+        if now >= deadline_ns || crate::timing::stop_requested() {
+            return (false, peer_dead);
+        }
+        if busy_poll {
+            std::hint::spin_loop();
+            continue;
+        }
+        let remaining = Duration::from_nanos(deadline_ns - now);
+        let _ = listener.timed_wait(
+            |activation| {
+                if activation.id.as_value() == wire::EVENT_PEER_DEAD {
+                    peer_dead = true;
+                }
+            },
+            remaining,
+        );
+    }
+}
+
+/// The plant's ports.
+pub struct PlantEndpoint {
+    node: Node<ipc::Service>,
+    state_publisher: Publisher<ipc::Service, StateSample, ()>,
+    state_notifier: Notifier<ipc::Service>,
+    torque_subscriber: Subscriber<ipc::Service, TorqueSample, ()>,
+    torque_listener: Listener<ipc::Service>,
+    prefix: String,
+}
+
+/// What waiting for a torque produced.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TorqueWait {
+    /// The torque for the awaited seq, with its receive time (ns).
+    pub torque: Option<(TorqueSample, u64)>,
+    /// Samples discarded because they answered an older state.
+    pub stale: u64,
+    /// Samples discarded for a wrong ABI version or a seq from the future.
+    pub invalid: u64,
+    /// A controller's process died (iceoryx2 dead-notifier event, after a cleanup).
+    pub peer_dead: bool,
+}
+
+impl PlantEndpoint {
+    /// Opens (or creates) the services on `prefix` in the iceoryx2 `domain`; refuses a
+    /// second plant.
+    pub fn open(domain: &str, prefix: &str) -> Result<Self, TransportSetupError> {
+        wire::validate_prefix(prefix).map_err(TransportSetupError::BadPrefix)?;
+        let names = ServiceNames::new(prefix);
+        let node = node(&wire::plant_node_name(prefix), domain)?;
+        let state = state_service(&node, &names)?;
+        let torque = torque_service(&node, &names)?;
+        let state_ready = event_service(&node, &names.state_ready)?;
+        let torque_ready = event_service(&node, &names.torque_ready)?;
+        let state_publisher = state.publisher_builder().create().map_err(|e| {
+            if format!("{e:?}").contains("ExceedsMaxSupportedPublishers") {
+                TransportSetupError::SecondPlant { prefix: prefix.to_string() }
+            } else {
+                port_error(&names.state, e)
+            }
+        })?;
+        let state_notifier = state_ready
+            .notifier_builder()
+            .default_event_id(EventId::new(wire::EVENT_SAMPLE_READY))
+            .create()
+            .map_err(|e| port_error(&names.state_ready, e))?;
+        let torque_subscriber = torque.subscriber_builder().create().map_err(|e| port_error(&names.torque, e))?;
+        let torque_listener = torque_ready.listener_builder().create().map_err(|e| port_error(&names.torque_ready, e))?;
+        Ok(PlantEndpoint {
+            node,
+            state_publisher,
+            state_notifier,
+            torque_subscriber,
+            torque_listener,
+            prefix: prefix.to_string(),
+        })
+    }
+
+    pub fn prefix(&self) -> &str {
+        &self.prefix
+    }
+
+    /// Publishes a state (zero copy: written into the loaned sample) and wakes controllers.
+    /// Returns the publish time, ns.
+    #[inline]
+    pub fn publish_state(&self, mut sample: StateSample) -> Result<u64, String> {
+        let loan = self.state_publisher.loan_uninit().map_err(|e| format!("{e:?}"))?;
+        sample.publish_time_ns = monotonic_ns();
+        loan.write_payload(sample).send().map_err(|e| format!("{e:?}"))?;
+        let _ = self.state_notifier.notify();
+        Ok(sample.publish_time_ns)
+    }
+
+    /// Waits until the torque answering `seq` arrives or until `deadline_ns`; older answers
+    /// are discarded and counted.
+    #[inline]
+    pub fn wait_torque(&self, seq: u64, deadline_ns: u64, busy_poll: bool) -> TorqueWait {
+        let mut result = TorqueWait::default();
+        let subscriber = &self.torque_subscriber;
+        let (_, peer_dead) = wait_until(&self.torque_listener, deadline_ns, busy_poll, || {
+            while let Ok(Some(sample)) = subscriber.receive() {
+                let t = *sample;
+                if t.abi_version != ABI_VERSION || t.seq > seq {
+                    result.invalid += 1;
+                } else if t.seq < seq {
+                    result.stale += 1;
+                } else {
+                    result.torque = Some((t, monotonic_ns()));
+                }
+            }
+            result.torque.is_some()
+        });
+        result.peer_dead = peer_dead;
+        result
+    }
+
+    /// Removes what dead peers left behind (slow: keep off the 1 kHz path).
+    pub fn cleanup_dead_nodes(&self) -> u64 {
+        self.node.try_cleanup_dead_nodes().cleanups
+    }
+}
+
+/// A controller's ports.
+pub struct ControllerEndpoint {
+    node: Node<ipc::Service>,
+    state_subscriber: Subscriber<ipc::Service, StateSample, ()>,
+    state_listener: Listener<ipc::Service>,
+    torque_publisher: Publisher<ipc::Service, TorqueSample, ()>,
+    torque_notifier: Notifier<ipc::Service>,
+    prefix: String,
+}
+
+impl ControllerEndpoint {
+    /// Opens the services on `prefix` in the iceoryx2 `domain` (creating them if the plant
+    /// is not up yet); refuses a second controller.
+    pub fn open(domain: &str, prefix: &str) -> Result<Self, TransportSetupError> {
+        wire::validate_prefix(prefix).map_err(TransportSetupError::BadPrefix)?;
+        let names = ServiceNames::new(prefix);
+        let node = node(&wire::controller_node_name(prefix), domain)?;
+        let state = state_service(&node, &names)?;
+        let torque = torque_service(&node, &names)?;
+        let state_ready = event_service(&node, &names.state_ready)?;
+        let torque_ready = event_service(&node, &names.torque_ready)?;
+        let torque_publisher = torque.publisher_builder().create().map_err(|e| {
+            if format!("{e:?}").contains("ExceedsMaxSupportedPublishers") {
+                TransportSetupError::SecondController { prefix: prefix.to_string() }
+            } else {
+                port_error(&names.torque, e)
+            }
+        })?;
+        let torque_notifier = torque_ready
+            .notifier_builder()
+            .default_event_id(EventId::new(wire::EVENT_SAMPLE_READY))
+            .create()
+            .map_err(|e| port_error(&names.torque_ready, e))?;
+        let state_subscriber = state.subscriber_builder().create().map_err(|e| port_error(&names.state, e))?;
+        let state_listener = state_ready.listener_builder().create().map_err(|e| port_error(&names.state_ready, e))?;
+        Ok(ControllerEndpoint {
+            node,
+            state_subscriber,
+            state_listener,
+            torque_publisher,
+            torque_notifier,
+            prefix: prefix.to_string(),
+        })
+    }
+
+    pub fn prefix(&self) -> &str {
+        &self.prefix
+    }
+
+    /// Waits for the newest state with a seq above `after` (None: any) until `deadline_ns`.
+    /// Older states still queued are skipped: a controller always answers the newest.
+    /// Handshake states are always taken.
+    #[inline]
+    pub fn wait_state(&self, after: Option<u64>, deadline_ns: u64, busy_poll: bool) -> (Option<StateSample>, bool) {
+        let mut newest: Option<StateSample> = None;
+        let subscriber = &self.state_subscriber;
+        let (_, peer_dead) = wait_until(&self.state_listener, deadline_ns, busy_poll, || {
+            while let Ok(Some(sample)) = subscriber.receive() {
+                let s = *sample;
+                let handshake = s.flags & wire::plant_flags::HANDSHAKE != 0;
+                if (handshake || after.is_none_or(|a| s.seq > a)) && newest.is_none_or(|n| s.seq > n.seq || handshake) {
+                    newest = Some(s);
+                }
+            }
+            newest.is_some()
+        });
+        (newest, peer_dead)
+    }
+
+    /// Publishes a torque and wakes the plant.
+    #[inline]
+    pub fn publish_torque(&self, mut sample: TorqueSample) -> Result<(), String> {
+        let loan = self.torque_publisher.loan_uninit().map_err(|e| format!("{e:?}"))?;
+        sample.publish_time_ns = monotonic_ns();
+        loan.write_payload(sample).send().map_err(|e| format!("{e:?}"))?;
+        let _ = self.torque_notifier.notify();
+        Ok(())
+    }
+
+    /// Removes what dead peers left behind.
+    pub fn cleanup_dead_nodes(&self) -> u64 {
+        self.node.try_cleanup_dead_nodes().cleanups
+    }
+}
