@@ -91,23 +91,55 @@ impl HilArgs {
         // Re-check what the overrides may have broken.
         let text_check = (scenario.duration_s > 0.0 && scenario.duration_s.is_finite())
             .then_some(())
-            .ok_or_else(|| config::FieldError::new("--duration", scenario.duration_s, "must be positive").in_file(&origin));
+            .ok_or_else(|| {
+                config::FieldError::new("--duration", scenario.duration_s, "must be positive")
+                    .in_file(&origin)
+            });
         text_check?;
-        if scenario.hil.deadline_us == 0 || scenario.hil.deadline_us as f64 > scenario.period_s * 1e6 {
-            return Err(config::FieldError::new("--deadline-us", scenario.hil.deadline_us, "must be within the control period").in_file(&origin));
+        if scenario.hil.deadline_us == 0
+            || scenario.hil.deadline_us as f64 > scenario.period_s * 1e6
+        {
+            return Err(config::FieldError::new(
+                "--deadline-us",
+                scenario.hil.deadline_us,
+                "must be within the control period",
+            )
+            .in_file(&origin));
         }
         if !(0.0..=100.0).contains(&scenario.hil.required_compliance_percent) {
-            return Err(config::FieldError::new("--require", scenario.hil.required_compliance_percent, "must be 0 to 100").in_file(&origin));
+            return Err(config::FieldError::new(
+                "--require",
+                scenario.hil.required_compliance_percent,
+                "must be 0 to 100",
+            )
+            .in_file(&origin));
         }
-        armhil::wire::validate_prefix(&self.prefix)
-            .map_err(|reason| config::FieldError { field: "--prefix".into(), value: format!("{:?}", self.prefix), reason }.in_file(&origin))?;
-        armhil::transport::domain_config(&self.domain)
-            .map_err(|reason| config::FieldError { field: "--domain".into(), value: format!("{:?}", self.domain), reason }.in_file(&origin))?;
+        armhil::wire::validate_prefix(&self.prefix).map_err(|reason| {
+            config::FieldError {
+                field: "--prefix".into(),
+                value: format!("{:?}", self.prefix),
+                reason,
+            }
+            .in_file(&origin)
+        })?;
+        armhil::transport::domain_config(&self.domain).map_err(|reason| {
+            config::FieldError {
+                field: "--domain".into(),
+                value: format!("{:?}", self.domain),
+                reason,
+            }
+            .in_file(&origin)
+        })?;
         let robot = scenario.load_robot()?;
         if robot.dof() != armhil::wire::JOINTS {
             return Err(ConfigError::Unsupported {
                 file: origin.clone(),
-                what: format!("{} joints over the wire (ABI v{} carries {})", robot.dof(), armhil::wire::ABI_VERSION, armhil::wire::JOINTS),
+                what: format!(
+                    "{} joints over the wire (ABI v{} carries {})",
+                    robot.dof(),
+                    armhil::wire::ABI_VERSION,
+                    armhil::wire::JOINTS
+                ),
             });
         }
         Ok((scenario, robot, origin))
@@ -122,7 +154,15 @@ impl HilArgs {
         args.extend(["--prefix".into(), self.prefix.clone().into()]);
         args.extend(["--domain".into(), self.domain.clone().into()]);
         if let Some(m) = self.mode {
-            args.extend(["--mode".into(), if m == ModeArg::Realtime { "realtime" } else { "lockstep" }.into()]);
+            args.extend([
+                "--mode".into(),
+                if m == ModeArg::Realtime {
+                    "realtime"
+                } else {
+                    "lockstep"
+                }
+                .into(),
+            ]);
         }
         let mut push = |flag: &str, value: Option<String>| {
             if let Some(v) = value {
@@ -133,7 +173,10 @@ impl HilArgs {
         push("--deadline-us", self.deadline_us.map(|d| d.to_string()));
         push("--require", self.require.map(|d| d.to_string()));
         push("--plant-cpu", self.plant_cpu.map(|d| d.to_string()));
-        push("--controller-cpu", self.controller_cpu.map(|d| d.to_string()));
+        push(
+            "--controller-cpu",
+            self.controller_cpu.map(|d| d.to_string()),
+        );
         if self.busy_poll {
             args.push("--busy-poll".into());
         }

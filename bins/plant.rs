@@ -39,7 +39,9 @@ fn main() -> ExitCode {
             return ExitCode::from(exit::BAD_INPUT);
         }
     };
-    let out_dir = cli.out.unwrap_or_else(|| PathBuf::from("out").join(format!("{}-hil", scenario.name)));
+    let out_dir = cli
+        .out
+        .unwrap_or_else(|| PathBuf::from("out").join(format!("{}-hil", scenario.name)));
     let options = armhil::hil::PlantRunOptions {
         domain: cli.hil.domain.clone(),
         prefix: cli.hil.prefix.clone(),
@@ -54,7 +56,11 @@ fn main() -> ExitCode {
         Ok(report) => {
             println!("{}", report.text());
             println!("wrote {}", options.out_dir.display());
-            ExitCode::from(if report.passed { exit::OK } else { exit::COMPLIANCE })
+            ExitCode::from(if report.passed {
+                exit::OK
+            } else {
+                exit::COMPLIANCE
+            })
         }
         Err(e) => {
             eprintln!("armhil-plant: error: {e}");

@@ -8,15 +8,18 @@ use crate::hil_args::{exit, HilArgs};
 
 fn sibling(name: &str) -> PathBuf {
     let exe = std::env::current_exe().unwrap_or_else(|_| PathBuf::from(name));
-    exe.parent().map_or_else(|| PathBuf::from(name), |dir| dir.join(name))
+    exe.parent()
+        .map_or_else(|| PathBuf::from(name), |dir| dir.join(name))
 }
 
 fn spawn(name: &str, args: &[std::ffi::OsString]) -> Result<Child, String> {
     let path = sibling(name);
-    Command::new(&path)
-        .args(args)
-        .spawn()
-        .map_err(|e| format!("cannot start {}: {e} (build it with `cargo build --release`)", path.display()))
+    Command::new(&path).args(args).spawn().map_err(|e| {
+        format!(
+            "cannot start {}: {e} (build it with `cargo build --release`)",
+            path.display()
+        )
+    })
 }
 
 fn terminate(child: &Child) {
@@ -74,5 +77,9 @@ pub fn run(hil: &HilArgs, out: Option<&Path>) -> ExitCode {
     if plant_code != 0 {
         eprintln!("armhil run: armhil-plant exited with code {plant_code}");
     }
-    ExitCode::from(if plant_code == 0 && controller_code != 0 { exit::PEER } else { plant_code as u8 })
+    ExitCode::from(if plant_code == 0 && controller_code != 0 {
+        exit::PEER
+    } else {
+        plant_code as u8
+    })
 }

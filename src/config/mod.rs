@@ -10,8 +10,9 @@ mod validate;
 
 pub use description::RobotDescription;
 pub use scenario::{
-    joint_array, non_negative_joint_array, positive_joint_array, ControllerConfig, HilConfig, HilMode, InitialState, MissPolicy,
-    Mismatch, PlantModelOverrides, Scenario, TrajectoryConfig, MAX_DELAY_SAMPLES,
+    joint_array, non_negative_joint_array, positive_joint_array, ControllerConfig, HilConfig,
+    HilMode, InitialState, Mismatch, MissPolicy, PlantModelOverrides, Scenario, TrajectoryConfig,
+    MAX_DELAY_SAMPLES,
 };
 
 use std::path::{Path, PathBuf};

@@ -292,7 +292,11 @@ impl Scenario {
         };
         let h = &self.hil;
         if h.deadline_us == 0 || h.deadline_us as f64 > self.period_s * 1e6 {
-            return Err(FieldError::new("hil.deadline_us", h.deadline_us, "must be within the control period"));
+            return Err(FieldError::new(
+                "hil.deadline_us",
+                h.deadline_us,
+                "must be within the control period",
+            ));
         }
         if !(0.0..=100.0).contains(&h.required_compliance_percent) {
             return Err(FieldError::new(
@@ -301,10 +305,17 @@ impl Scenario {
                 "must be 0 to 100",
             ));
         }
-        for (field, p) in [("hil.plant_priority", h.plant_priority), ("hil.controller_priority", h.controller_priority)] {
+        for (field, p) in [
+            ("hil.plant_priority", h.plant_priority),
+            ("hil.controller_priority", h.controller_priority),
+        ] {
             if let Some(p) = p {
                 if !(1..=99).contains(&p) {
-                    return Err(FieldError::new(field, p, "SCHED_FIFO priorities are 1 to 99"));
+                    return Err(FieldError::new(
+                        field,
+                        p,
+                        "SCHED_FIFO priorities are 1 to 99",
+                    ));
                 }
             }
         }

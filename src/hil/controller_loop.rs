@@ -46,9 +46,16 @@ impl std::str::FromStr for FaultInjection {
             "inf" => FaultInjection::Inf { from: number(1)? },
             "huge" => FaultInjection::Huge { from: number(1)? },
             "old-seq" => FaultInjection::OldSeq { from: number(1)? },
-            "stall" => FaultInjection::Stall { at: number(1)?, ms: number(2)? },
+            "stall" => FaultInjection::Stall {
+                at: number(1)?,
+                ms: number(2)?,
+            },
             "abort" => FaultInjection::Abort { at: number(1)? },
-            other => return Err(format!("unknown fault {other:?} (nan, inf, huge, old-seq, stall, abort)")),
+            other => {
+                return Err(format!(
+                    "unknown fault {other:?} (nan, inf, huge, old-seq, stall, abort)"
+                ))
+            }
         })
     }
 }
@@ -69,9 +76,15 @@ pub enum ControllerExit {
     /// The plant announced the end of the run.
     PlantStopped { answered: u64 },
     /// The plant's process died.
-    PlantDead { answered: u64, last_seq: Option<u64> },
+    PlantDead {
+        answered: u64,
+        last_seq: Option<u64>,
+    },
     /// The plant is alive but published nothing for `plant_timeout_ms`.
-    PlantStalled { answered: u64, last_seq: Option<u64> },
+    PlantStalled {
+        answered: u64,
+        last_seq: Option<u64>,
+    },
     /// No plant appeared within `startup_timeout_ms`.
     NoPlant,
     /// SIGINT or SIGTERM.
@@ -108,8 +121,12 @@ fn inject(fault: Option<FaultInjection>, tick: u64, sample: &mut TorqueSample) {
         Some(FaultInjection::Nan { from }) if tick >= from => sample.tau[1] = f64::NAN,
         Some(FaultInjection::Inf { from }) if tick >= from => sample.tau[1] = f64::INFINITY,
         Some(FaultInjection::Huge { from }) if tick >= from => sample.tau[1] = 1e9,
-        Some(FaultInjection::OldSeq { from }) if tick >= from => sample.seq = sample.seq.saturating_sub(1),
-        Some(FaultInjection::Stall { at, ms }) if tick == at => std::thread::sleep(Duration::from_millis(ms)),
+        Some(FaultInjection::OldSeq { from }) if tick >= from => {
+            sample.seq = sample.seq.saturating_sub(1)
+        }
+        Some(FaultInjection::Stall { at, ms }) if tick == at => {
+            std::thread::sleep(Duration::from_millis(ms))
+        }
         Some(FaultInjection::Abort { at }) if tick == at => std::process::abort(),
         _ => {}
     }
@@ -117,7 +134,10 @@ fn inject(fault: Option<FaultInjection>, tick: u64, sample: &mut TorqueSample) {
 
 /// Connects to the plant on `options.prefix` and answers each state with `controller`'s
 /// torque until the plant stops, dies or stalls, or a signal arrives.
-pub fn run_controller<C: Controller<JOINTS>>(controller: &mut C, options: &ControllerRunOptions) -> Result<ControllerExit, HilError> {
+pub fn run_controller<C: Controller<JOINTS>>(
+    controller: &mut C,
+    options: &ControllerRunOptions,
+) -> Result<ControllerExit, HilError> {
     let hil = &options.hil;
     let endpoint = ControllerEndpoint::open(&options.domain, &options.prefix)?;
     let rt = timing::apply_rt(&RtOptions {
@@ -133,8 +153,16 @@ pub fn run_controller<C: Controller<JOINTS>>(controller: &mut C, options: &Contr
     let mut last_seq: Option<u64> = None;
     let mut answered = 0u64;
     loop {
-        let timeout_ms = if last_seq.is_none() { hil.startup_timeout_ms } else { hil.plant_timeout_ms };
-        let (state, _) = endpoint.wait_state(last_seq, monotonic_ns() + timeout_ms * 1_000_000, hil.busy_poll);
+        let timeout_ms = if last_seq.is_none() {
+            hil.startup_timeout_ms
+        } else {
+            hil.plant_timeout_ms
+        };
+        let (state, _) = endpoint.wait_state(
+            last_seq,
+            monotonic_ns() + timeout_ms * 1_000_000,
+            hil.busy_poll,
+        );
         let Some(state) = state else {
             if timing::stop_requested() {
                 return Ok(ControllerExit::Interrupted { answered });
@@ -142,13 +170,18 @@ pub fn run_controller<C: Controller<JOINTS>>(controller: &mut C, options: &Contr
             if last_seq.is_none() {
                 return Ok(ControllerExit::NoPlant);
             }
-            return Ok(match transport::peer_state(&options.domain, &wire::plant_node_name(&options.prefix)) {
-                PeerState::Alive => ControllerExit::PlantStalled { answered, last_seq },
-                PeerState::Dead | PeerState::Absent => {
-                    endpoint.cleanup_dead_nodes();
-                    ControllerExit::PlantDead { answered, last_seq }
-                }
-            });
+            return Ok(
+                match transport::peer_state(
+                    &options.domain,
+                    &wire::plant_node_name(&options.prefix),
+                ) {
+                    PeerState::Alive => ControllerExit::PlantStalled { answered, last_seq },
+                    PeerState::Dead | PeerState::Absent => {
+                        endpoint.cleanup_dead_nodes();
+                        ControllerExit::PlantDead { answered, last_seq }
+                    }
+                },
+            );
         };
         if state.abi_version != ABI_VERSION {
             return Err(HilError::Wire(format!(
@@ -170,7 +203,11 @@ pub fn run_controller<C: Controller<JOINTS>>(controller: &mut C, options: &Contr
             continue;
         }
         let started = monotonic_ns();
-        let tau = controller.update(state.sim_time_s, &JointVector::from(state.q), &JointVector::from(state.qd));
+        let tau = controller.update(
+            state.sim_time_s,
+            &JointVector::from(state.q),
+            &JointVector::from(state.qd),
+        );
         let mut sample = TorqueSample {
             abi_version: ABI_VERSION,
             flags: 0,

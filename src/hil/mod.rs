@@ -20,8 +20,13 @@ pub enum HilError {
     #[error("{0}")]
     Config(String),
     #[error("{path}: {source}")]
-    Io { path: std::path::PathBuf, source: std::io::Error },
-    #[error("no controller answered on prefix {prefix:?} within {timeout_ms} ms of the plant starting")]
+    Io {
+        path: std::path::PathBuf,
+        source: std::io::Error,
+    },
+    #[error(
+        "no controller answered on prefix {prefix:?} within {timeout_ms} ms of the plant starting"
+    )]
     NoController { prefix: String, timeout_ms: u64 },
     #[error("{0}")]
     Wire(String),

@@ -40,7 +40,12 @@ pub(super) struct TickCounters {
     pub interrupted: bool,
 }
 
-fn state_sample(seq: u64, sim_time_s: f64, measured: &(JointVector<JOINTS>, JointVector<JOINTS>), flags: u32) -> StateSample {
+fn state_sample(
+    seq: u64,
+    sim_time_s: f64,
+    measured: &(JointVector<JOINTS>, JointVector<JOINTS>),
+    flags: u32,
+) -> StateSample {
     StateSample {
         abi_version: ABI_VERSION,
         flags,
@@ -53,7 +58,10 @@ fn state_sample(seq: u64, sim_time_s: f64, measured: &(JointVector<JOINTS>, Join
 }
 
 /// Runs the plant side of a HIL scenario; returns the report (also written to `out_dir`).
-pub fn run_plant(mut setup: SimSetup<JOINTS>, options: &PlantRunOptions) -> Result<HilReport, HilError> {
+pub fn run_plant(
+    mut setup: SimSetup<JOINTS>,
+    options: &PlantRunOptions,
+) -> Result<HilReport, HilError> {
     let hil = &options.hil;
     let io = |path: &Path| {
         let path = path.to_path_buf();
@@ -72,7 +80,8 @@ pub fn run_plant(mut setup: SimSetup<JOINTS>, options: &PlantRunOptions) -> Resu
         "armhil-plant {} ({:?}, prefix {}): tau = torque held over [t, t + period); e = q_des - q; rtt_us = state publish to torque receive",
         setup.name, hil.mode, options.prefix
     );
-    let mut recorder = Recorder::<JOINTS>::start(&csv, &comment, with_reference).map_err(io(&csv))?;
+    let mut recorder =
+        Recorder::<JOINTS>::start(&csv, &comment, with_reference).map_err(io(&csv))?;
     let endpoint = PlantEndpoint::open(&options.domain, &options.prefix)?;
     // After the recorder thread exists: it must not inherit the plant's CPU and priority.
     let rt = timing::apply_rt(&RtOptions {
@@ -104,14 +113,21 @@ pub fn run_plant(mut setup: SimSetup<JOINTS>, options: &PlantRunOptions) -> Resu
                 timeout_ms: hil.startup_timeout_ms,
             });
         }
-        let sample = state_sample(0, 0.0, setup.plant.measured(), base_flags | plant_flags::HANDSHAKE);
+        let sample = state_sample(
+            0,
+            0.0,
+            setup.plant.measured(),
+            base_flags | plant_flags::HANDSHAKE,
+        );
         let published = endpoint.publish_state(sample).map_err(HilError::Wire)?;
         let wait = endpoint.wait_torque(0, published + 20_000_000, hil.busy_poll);
         first_answer = wait.torque;
     }
 
     let tick_wait = if hil.spin_us > 0 {
-        TickWait::SleepThenSpin { spin_ns: hil.spin_us * 1000 }
+        TickWait::SleepThenSpin {
+            spin_ns: hil.spin_us * 1000,
+        }
     } else {
         TickWait::Sleep
     };
@@ -129,7 +145,9 @@ pub fn run_plant(mut setup: SimSetup<JOINTS>, options: &PlantRunOptions) -> Resu
         if !lockstep {
             let deadline = start_ns + k * period_ns;
             let woke = timing::wait_until(deadline, tick_wait, interrupted_check);
-            latency.wake_lateness.record_ns(woke.saturating_sub(deadline));
+            latency
+                .wake_lateness
+                .record_ns(woke.saturating_sub(deadline));
             // Overrun: integrate the ticks we slept through with the held torque, as misses.
             let behind = woke.saturating_sub(deadline) / period_ns;
             for _ in 0..behind.min(steps - k) {
@@ -142,7 +160,11 @@ pub fn run_plant(mut setup: SimSetup<JOINTS>, options: &PlantRunOptions) -> Resu
                     t: t_skipped,
                     q: state.q,
                     qd: state.qd,
-                    tau: if faulted { JointVector::zeros() } else { last_torque },
+                    tau: if faulted {
+                        JointVector::zeros()
+                    } else {
+                        last_torque
+                    },
                     desired: setup.controller.desired(t_skipped),
                 };
                 recorder.record(TickRecord {
@@ -173,7 +195,9 @@ pub fn run_plant(mut setup: SimSetup<JOINTS>, options: &PlantRunOptions) -> Resu
             flags |= plant_flags::STOPPING;
         }
         let state = *setup.plant.state();
-        let published = endpoint.publish_state(state_sample(k, t, setup.plant.measured(), flags)).map_err(HilError::Wire)?;
+        let published = endpoint
+            .publish_state(state_sample(k, t, setup.plant.measured(), flags))
+            .map_err(HilError::Wire)?;
         let wait = if lockstep {
             let mut w;
             loop {
@@ -182,7 +206,11 @@ pub fn run_plant(mut setup: SimSetup<JOINTS>, options: &PlantRunOptions) -> Resu
                     break;
                 }
                 // Slow path (no torque for 200 ms): is the controller still there?
-                if transport::peer_state(&options.domain, &wire::controller_node_name(&options.prefix)) != PeerState::Alive {
+                if transport::peer_state(
+                    &options.domain,
+                    &wire::controller_node_name(&options.prefix),
+                ) != PeerState::Alive
+                {
                     counters.controller_deaths_seen += 1;
                     endpoint.cleanup_dead_nodes();
                     eprintln!("armhil-plant: controller on prefix {:?} is gone; stopping the lockstep run at t = {t} s", options.prefix);
@@ -205,7 +233,9 @@ pub fn run_plant(mut setup: SimSetup<JOINTS>, options: &PlantRunOptions) -> Resu
             Some((torque, received)) => {
                 counters.answered += 1;
                 consecutive_misses = 0;
-                latency.round_trip.record_ns(received.saturating_sub(published));
+                latency
+                    .round_trip
+                    .record_ns(received.saturating_sub(published));
                 latency.controller_compute.record_ns(torque.compute_time_ns);
                 if faulted && hil.resume_after_fault {
                     faulted = false;
@@ -213,7 +243,11 @@ pub fn run_plant(mut setup: SimSetup<JOINTS>, options: &PlantRunOptions) -> Resu
                     eprintln!("armhil-plant: controller answers again at t = {t:.3} s: resuming");
                 }
                 last_torque = JointVector::from(torque.tau);
-                (last_torque, false, (received.saturating_sub(published)) as f64 / 1e3)
+                (
+                    last_torque,
+                    false,
+                    (received.saturating_sub(published)) as f64 / 1e3,
+                )
             }
             None => {
                 counters.missed += 1;
@@ -239,7 +273,11 @@ pub fn run_plant(mut setup: SimSetup<JOINTS>, options: &PlantRunOptions) -> Resu
             t,
             q: state.q,
             qd: state.qd,
-            tau: if faulted { JointVector::zeros() } else { applied },
+            tau: if faulted {
+                JointVector::zeros()
+            } else {
+                applied
+            },
             desired: setup.controller.desired(t),
         };
         if faulted {
@@ -261,7 +299,7 @@ pub fn run_plant(mut setup: SimSetup<JOINTS>, options: &PlantRunOptions) -> Resu
             }
             latency.step_compute.record_ns(monotonic_ns() - before);
         }
-        if status_every > 0 && k > 0 && k % status_every == 0 {
+        if status_every > 0 && k > 0 && k.is_multiple_of(status_every) {
             eprintln!(
                 "armhil-plant: t = {t:6.1} s  ticks {}  misses {}  rtt p99 {:.1} us  recorder drops {}",
                 counters.ticks,
@@ -276,12 +314,31 @@ pub fn run_plant(mut setup: SimSetup<JOINTS>, options: &PlantRunOptions) -> Resu
         k += 1;
     }
     if counters.interrupted {
-        eprintln!("armhil-plant: stopped by signal {} at t = {:.3} s; flushing the recording", timing::stop_signal(), k as f64 * period_s);
-        let _ = endpoint.publish_state(state_sample(k, k as f64 * period_s, setup.plant.measured(), base_flags | plant_flags::STOPPING));
+        eprintln!(
+            "armhil-plant: stopped by signal {} at t = {:.3} s; flushing the recording",
+            timing::stop_signal(),
+            k as f64 * period_s
+        );
+        let _ = endpoint.publish_state(state_sample(
+            k,
+            k as f64 * period_s,
+            setup.plant.measured(),
+            base_flags | plant_flags::STOPPING,
+        ));
     }
     let recording = recorder.finish().map_err(io(&csv))?;
     let plant_summary = summary.finish(setup.plant.faults(), setup.plant.friction_work());
-    let report = HilReport::new(&setup.name, &options.prefix, hil, period_s, &counters, &latency, plant_summary, recording, rt);
+    let report = HilReport::new(
+        &setup.name,
+        &options.prefix,
+        hil,
+        period_s,
+        &counters,
+        &latency,
+        plant_summary,
+        recording,
+        rt,
+    );
     report.write(&options.out_dir, &latency)?;
     Ok(report)
 }

@@ -32,7 +32,12 @@ impl LatencySet {
     }
 
     fn all(&self) -> [&LatencyHistogram; 4] {
-        [&self.round_trip, &self.wake_lateness, &self.step_compute, &self.controller_compute]
+        [
+            &self.round_trip,
+            &self.wake_lateness,
+            &self.step_compute,
+            &self.controller_compute,
+        ]
     }
 }
 
@@ -114,7 +119,11 @@ impl HilReport {
         recording: RecordingSummary,
         rt: RtGuard,
     ) -> Self {
-        let compliance = if c.ticks > 0 { 100.0 * c.answered as f64 / c.ticks as f64 } else { 0.0 };
+        let compliance = if c.ticks > 0 {
+            100.0 * c.answered as f64 / c.ticks as f64
+        } else {
+            0.0
+        };
         HilReport {
             scenario: scenario.to_string(),
             prefix: prefix.to_string(),
@@ -138,7 +147,11 @@ impl HilReport {
             recording_path: recording.path.display().to_string(),
             rows_written: recording.rows_written,
             rows_dropped: recording.rows_dropped,
-            latency: latency.all().iter().map(|h| LatencySummary::of(h)).collect(),
+            latency: latency
+                .all()
+                .iter()
+                .map(|h| LatencySummary::of(h))
+                .collect(),
             plant,
             rt_applied: rt.applied.clone(),
             rt_warnings: rt.warnings.clone(),
@@ -181,7 +194,10 @@ impl HilReport {
         if let Some(e) = &self.plant.max_abs_error_after_0p5s_rad {
             lines.push(format!(
                 "max |e| after 0.5 s [rad]: {}",
-                e.iter().map(|x| format!("{x:.2e}")).collect::<Vec<_>>().join(" ")
+                e.iter()
+                    .map(|x| format!("{x:.2e}"))
+                    .collect::<Vec<_>>()
+                    .join(" ")
             ));
         }
         lines.push(format!(
@@ -189,10 +205,17 @@ impl HilReport {
             self.rows_written,
             self.recording_path,
             self.rows_dropped,
-            if self.interrupted { " (run interrupted)" } else { "" }
+            if self.interrupted {
+                " (run interrupted)"
+            } else {
+                ""
+            }
         ));
         if !self.rt_warnings.is_empty() {
-            lines.push(format!("RT settings not applied: {}", self.rt_warnings.join("; ")));
+            lines.push(format!(
+                "RT settings not applied: {}",
+                self.rt_warnings.join("; ")
+            ));
         }
         lines.join("\n")
     }
@@ -233,7 +256,12 @@ fn plot_latency(path: &Path, latency: &LatencySet) -> Result<(), String> {
                 .histogram
                 .iter_quantiles(4)
                 .filter(|v| v.quantile_iterated_to() < 1.0)
-                .map(|v| (1.0 / (1.0 - v.quantile_iterated_to()), (v.value_iterated_to() as f64 / 1e3).max(0.01)))
+                .map(|v| {
+                    (
+                        1.0 / (1.0 - v.quantile_iterated_to()),
+                        (v.value_iterated_to() as f64 / 1e3).max(0.01),
+                    )
+                })
                 .collect();
             (h.name, points)
         })
@@ -248,7 +276,10 @@ fn plot_latency(path: &Path, latency: &LatencySet) -> Result<(), String> {
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(70)
-        .build_cartesian_2d((1.0_f64..1e5_f64).log_scale(), (0.01_f64..y_max).log_scale())
+        .build_cartesian_2d(
+            (1.0_f64..1e5_f64).log_scale(),
+            (0.01_f64..y_max).log_scale(),
+        )
         .map_err(|e| err(&e))?;
     chart
         .configure_mesh()
@@ -256,13 +287,20 @@ fn plot_latency(path: &Path, latency: &LatencySet) -> Result<(), String> {
         .y_desc("latency [us]")
         .draw()
         .map_err(|e| err(&e))?;
-    let colors = [RGBColor(31, 119, 180), RGBColor(214, 39, 40), RGBColor(44, 160, 44), RGBColor(148, 103, 189)];
+    let colors = [
+        RGBColor(31, 119, 180),
+        RGBColor(214, 39, 40),
+        RGBColor(44, 160, 44),
+        RGBColor(148, 103, 189),
+    ];
     for ((name, points), color) in series.into_iter().zip(colors) {
         chart
             .draw_series(LineSeries::new(points, color.stroke_width(2)))
             .map_err(|e| err(&e))?
             .label(name)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+            });
     }
     chart
         .configure_series_labels()

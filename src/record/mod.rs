@@ -57,20 +57,26 @@ impl<const N: usize> Recorder<N> {
         writeln!(out, "{}", header.join(","))?;
         out.flush()?;
         let (sender, receiver) = bounded::<TickRecord<N>>(CHANNEL_CAPACITY);
-        let handle = std::thread::Builder::new().name("armhil-recorder".into()).spawn(move || {
-            let mut line = String::with_capacity(1024);
-            let mut written = 0u64;
-            for tick in receiver {
-                line.clear();
-                format_row(&tick.row, &mut line);
-                use std::fmt::Write as _;
-                let _ = write!(line, ",{},{},{}", tick.round_trip_us, tick.missed as u8, tick.faulted as u8);
-                writeln!(out, "{line}")?;
-                written += 1;
-            }
-            out.into_inner().map_err(|e| e.into_error())?.sync_all()?;
-            Ok(written)
-        })?;
+        let handle = std::thread::Builder::new()
+            .name("armhil-recorder".into())
+            .spawn(move || {
+                let mut line = String::with_capacity(1024);
+                let mut written = 0u64;
+                for tick in receiver {
+                    line.clear();
+                    format_row(&tick.row, &mut line);
+                    use std::fmt::Write as _;
+                    let _ = write!(
+                        line,
+                        ",{},{},{}",
+                        tick.round_trip_us, tick.missed as u8, tick.faulted as u8
+                    );
+                    writeln!(out, "{line}")?;
+                    written += 1;
+                }
+                out.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+                Ok(written)
+            })?;
         Ok(Recorder {
             sender: Some(sender),
             handle: Some(handle),
@@ -85,7 +91,9 @@ impl<const N: usize> Recorder<N> {
         if let Some(sender) = &self.sender {
             match sender.try_send(tick) {
                 Ok(()) => {}
-                Err(TrySendError::Full(_)) | Err(TrySendError::Disconnected(_)) => self.dropped += 1,
+                Err(TrySendError::Full(_)) | Err(TrySendError::Disconnected(_)) => {
+                    self.dropped += 1
+                }
             }
         }
     }

@@ -46,7 +46,11 @@ pub fn format_row<const N: usize>(row: &Row<N>, line: &mut String) {
 }
 
 /// Writes the rows with a leading `#` comment line and the header.
-pub fn write_trajectory_csv<const N: usize>(path: &Path, comment: &str, rows: &[Row<N>]) -> std::io::Result<()> {
+pub fn write_trajectory_csv<const N: usize>(
+    path: &Path,
+    comment: &str,
+    rows: &[Row<N>],
+) -> std::io::Result<()> {
     let with_reference = rows.first().is_some_and(|r| r.desired.is_some());
     let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
     writeln!(out, "# {}", comment.replace('\n', " "))?;

@@ -83,12 +83,20 @@ impl<const N: usize> SummaryAccumulator<N> {
         self.last = Some(*row);
     }
 
-    pub fn finish(&self, faults: &FaultCounters, friction_work: &crate::dynamics::JointVector<N>) -> RunSummary {
+    pub fn finish(
+        &self,
+        faults: &FaultCounters,
+        friction_work: &crate::dynamics::JointVector<N>,
+    ) -> RunSummary {
         let errors = self.has_reference == Some(true) && self.window_rows > 0;
         RunSummary {
             max_abs_error_after_0p5s_rad: errors.then(|| self.max_abs_error.to_vec()),
-            rms_error_after_0p5s_rad: errors
-                .then(|| self.sum_sq_error.iter().map(|s| (s / self.window_rows as f64).sqrt()).collect()),
+            rms_error_after_0p5s_rad: errors.then(|| {
+                self.sum_sq_error
+                    .iter()
+                    .map(|s| (s / self.window_rows as f64).sqrt())
+                    .collect()
+            }),
             peak_abs_torque_nm: self.peak_torque.to_vec(),
             friction_energy_j: friction_work.as_slice().to_vec(),
             final_q: self.last.map_or(vec![], |r| r.q.as_slice().to_vec()),

@@ -19,7 +19,8 @@ impl LatencyHistogram {
     pub fn new(name: &'static str) -> Self {
         LatencyHistogram {
             name,
-            histogram: Histogram::new_with_bounds(1, 10_000_000_000, 3).expect("valid histogram bounds"),
+            histogram: Histogram::new_with_bounds(1, 10_000_000_000, 3)
+                .expect("valid histogram bounds"),
         }
     }
 
@@ -60,7 +61,11 @@ impl LatencyHistogram {
         for v in h.iter_quantiles(1) {
             total += v.count_since_last_iteration();
             let q = v.quantile_iterated_to();
-            let inverse = if q < 1.0 { format!("{:14.2}", 1.0 / (1.0 - q)) } else { String::new() };
+            let inverse = if q < 1.0 {
+                format!("{:14.2}", 1.0 / (1.0 - q))
+            } else {
+                String::new()
+            };
             let _ = writeln!(
                 out,
                 "{:12.3} {:14.12} {:10} {inverse}",

@@ -39,17 +39,27 @@ pub fn apply(options: &RtOptions) -> RtGuard {
         if rc == 0 {
             guard.applied.push(format!("pinned to CPU {cpu}"));
         } else {
-            guard.warnings.push(format!("cannot pin to CPU {cpu}: {}", std::io::Error::last_os_error()));
+            guard.warnings.push(format!(
+                "cannot pin to CPU {cpu}: {}",
+                std::io::Error::last_os_error()
+            ));
         }
     }
     if let Some(priority) = options.fifo_priority {
-        let param = libc::sched_param { sched_priority: priority };
+        let param = libc::sched_param {
+            sched_priority: priority,
+        };
         // SAFETY: valid sched_param for the calling thread.
         let rc = unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) };
         if rc == 0 {
-            guard.applied.push(format!("SCHED_FIFO priority {priority}"));
+            guard
+                .applied
+                .push(format!("SCHED_FIFO priority {priority}"));
         } else {
-            guard.warnings.push(format!("cannot set SCHED_FIFO {priority}: {}", std::io::Error::last_os_error()));
+            guard.warnings.push(format!(
+                "cannot set SCHED_FIFO {priority}: {}",
+                std::io::Error::last_os_error()
+            ));
         }
     }
     if options.lock_memory {
@@ -58,19 +68,29 @@ pub fn apply(options: &RtOptions) -> RtGuard {
         if rc == 0 {
             guard.applied.push("memory locked (mlockall)".into());
         } else {
-            guard.warnings.push(format!("cannot lock memory: {}", std::io::Error::last_os_error()));
+            guard.warnings.push(format!(
+                "cannot lock memory: {}",
+                std::io::Error::last_os_error()
+            ));
         }
     }
     if options.cpu_dma_latency_zero {
-        match std::fs::OpenOptions::new().write(true).open("/dev/cpu_dma_latency") {
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/cpu_dma_latency")
+        {
             Ok(mut f) => match f.write_all(&0i32.to_ne_bytes()) {
                 Ok(()) => {
                     guard.applied.push("/dev/cpu_dma_latency held at 0".into());
                     guard._dma_latency = Some(f);
                 }
-                Err(e) => guard.warnings.push(format!("cannot write /dev/cpu_dma_latency: {e}")),
+                Err(e) => guard
+                    .warnings
+                    .push(format!("cannot write /dev/cpu_dma_latency: {e}")),
             },
-            Err(e) => guard.warnings.push(format!("cannot open /dev/cpu_dma_latency: {e}")),
+            Err(e) => guard
+                .warnings
+                .push(format!("cannot open /dev/cpu_dma_latency: {e}")),
         }
     }
     guard

@@ -9,11 +9,19 @@ pub const DEFAULT_DOMAIN: &str = "iox2_";
 
 /// The iceoryx2 configuration of `domain` (letters, digits and '_', at most 32 characters).
 pub fn domain_config(domain: &str) -> Result<Config, String> {
-    if domain.is_empty() || domain.len() > 32 || !domain.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
-        return Err(format!("iceoryx2 domain {domain:?} must be 1 to 32 letters, digits or '_'"));
+    if domain.is_empty()
+        || domain.len() > 32
+        || !domain
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_')
+    {
+        return Err(format!(
+            "iceoryx2 domain {domain:?} must be 1 to 32 letters, digits or '_'"
+        ));
     }
     let mut config = Config::default();
-    config.global.prefix = FileName::new(domain.as_bytes()).map_err(|e| format!("iceoryx2 domain {domain:?}: {e:?}"))?;
+    config.global.prefix = FileName::new(domain.as_bytes())
+        .map_err(|e| format!("iceoryx2 domain {domain:?}: {e:?}"))?;
     Ok(config)
 }
 
@@ -35,5 +43,7 @@ pub fn remove_domain(domain: &str) -> bool {
         return false;
     }
     // SAFETY: no node of this domain exists, and the caller owns the domain.
-    unsafe { iceoryx2::testing::remove_global_mgmt_segment::<ipc::Service>(&config).unwrap_or(false) }
+    unsafe {
+        iceoryx2::testing::remove_global_mgmt_segment::<ipc::Service>(&config).unwrap_or(false)
+    }
 }

@@ -44,7 +44,9 @@ pub enum TransportSetupError {
     #[error("cannot open or create service {service}: {reason}")]
     Service { service: String, reason: String },
     /// Another plant already publishes on this prefix.
-    #[error("another armhil-plant is already running on prefix {prefix:?} (only one plant per prefix)")]
+    #[error(
+        "another armhil-plant is already running on prefix {prefix:?} (only one plant per prefix)"
+    )]
     SecondPlant { prefix: String },
     /// Another controller already publishes on this prefix.
     #[error("another controller is already connected on prefix {prefix:?} (only one controller per prefix)")]
@@ -80,7 +82,11 @@ fn service_name(name: &str) -> Result<ServiceName, TransportSetupError> {
     })
 }
 
-fn pubsub_error<T>(service: &str, expected: &'static str, e: impl std::fmt::Debug) -> TransportSetupError {
+fn pubsub_error<T>(
+    service: &str,
+    expected: &'static str,
+    e: impl std::fmt::Debug,
+) -> TransportSetupError {
     let reason = format!("{e:?}");
     if reason.contains("IncompatibleTypes") {
         TransportSetupError::IncompatibleWire {
@@ -97,10 +103,14 @@ fn pubsub_error<T>(service: &str, expected: &'static str, e: impl std::fmt::Debu
     }
 }
 
-type PubSub<T> = iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>;
+type PubSub<T> =
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>;
 type EventService = iceoryx2::service::port_factory::event::PortFactory<ipc::Service>;
 
-fn state_service(node: &Node<ipc::Service>, names: &ServiceNames) -> Result<PubSub<StateSample>, TransportSetupError> {
+fn state_service(
+    node: &Node<ipc::Service>,
+    names: &ServiceNames,
+) -> Result<PubSub<StateSample>, TransportSetupError> {
     node.service_builder(&service_name(&names.state)?)
         .publish_subscribe::<StateSample>()
         .subscriber_max_buffer_size(SETTINGS.subscriber_buffer)
@@ -112,7 +122,10 @@ fn state_service(node: &Node<ipc::Service>, names: &ServiceNames) -> Result<PubS
         .map_err(|e| pubsub_error::<StateSample>(&names.state, wire::STATE_TYPE_NAME, e))
 }
 
-fn torque_service(node: &Node<ipc::Service>, names: &ServiceNames) -> Result<PubSub<TorqueSample>, TransportSetupError> {
+fn torque_service(
+    node: &Node<ipc::Service>,
+    names: &ServiceNames,
+) -> Result<PubSub<TorqueSample>, TransportSetupError> {
     node.service_builder(&service_name(&names.torque)?)
         .publish_subscribe::<TorqueSample>()
         .subscriber_max_buffer_size(SETTINGS.subscriber_buffer)
@@ -124,7 +137,10 @@ fn torque_service(node: &Node<ipc::Service>, names: &ServiceNames) -> Result<Pub
         .map_err(|e| pubsub_error::<TorqueSample>(&names.torque, wire::TORQUE_TYPE_NAME, e))
 }
 
-fn event_service(node: &Node<ipc::Service>, name: &str) -> Result<EventService, TransportSetupError> {
+fn event_service(
+    node: &Node<ipc::Service>,
+    name: &str,
+) -> Result<EventService, TransportSetupError> {
     node.service_builder(&service_name(name)?)
         .event()
         .max_notifiers(SETTINGS.max_event_ports)
@@ -150,7 +166,12 @@ fn port_error(service: &str, e: impl std::fmt::Debug) -> TransportSetupError {
 
 /// Waits on `listener` (or spins) until `done()` or the absolute time `deadline_ns`; returns
 /// whether a peer-dead event arrived.
-fn wait_until<F: FnMut() -> bool>(listener: &Listener<ipc::Service>, deadline_ns: u64, busy_poll: bool, mut done: F) -> (bool, bool) {
+fn wait_until<F: FnMut() -> bool>(
+    listener: &Listener<ipc::Service>,
+    deadline_ns: u64,
+    busy_poll: bool,
+    mut done: F,
+) -> (bool, bool) {
     let mut peer_dead = false;
     loop {
         if done() {
@@ -212,7 +233,9 @@ impl PlantEndpoint {
         let torque_ready = event_service(&node, &names.torque_ready)?;
         let state_publisher = state.publisher_builder().create().map_err(|e| {
             if format!("{e:?}").contains("ExceedsMaxSupportedPublishers") {
-                TransportSetupError::SecondPlant { prefix: prefix.to_string() }
+                TransportSetupError::SecondPlant {
+                    prefix: prefix.to_string(),
+                }
             } else {
                 port_error(&names.state, e)
             }
@@ -222,8 +245,14 @@ impl PlantEndpoint {
             .default_event_id(EventId::new(wire::EVENT_SAMPLE_READY))
             .create()
             .map_err(|e| port_error(&names.state_ready, e))?;
-        let torque_subscriber = torque.subscriber_builder().create().map_err(|e| port_error(&names.torque, e))?;
-        let torque_listener = torque_ready.listener_builder().create().map_err(|e| port_error(&names.torque_ready, e))?;
+        let torque_subscriber = torque
+            .subscriber_builder()
+            .create()
+            .map_err(|e| port_error(&names.torque, e))?;
+        let torque_listener = torque_ready
+            .listener_builder()
+            .create()
+            .map_err(|e| port_error(&names.torque_ready, e))?;
         Ok(PlantEndpoint {
             node,
             state_publisher,
@@ -242,9 +271,14 @@ impl PlantEndpoint {
     /// Returns the publish time, ns.
     #[inline]
     pub fn publish_state(&self, mut sample: StateSample) -> Result<u64, String> {
-        let loan = self.state_publisher.loan_uninit().map_err(|e| format!("{e:?}"))?;
+        let loan = self
+            .state_publisher
+            .loan_uninit()
+            .map_err(|e| format!("{e:?}"))?;
         sample.publish_time_ns = monotonic_ns();
-        loan.write_payload(sample).send().map_err(|e| format!("{e:?}"))?;
+        loan.write_payload(sample)
+            .send()
+            .map_err(|e| format!("{e:?}"))?;
         let _ = self.state_notifier.notify();
         Ok(sample.publish_time_ns)
     }
@@ -301,7 +335,9 @@ impl ControllerEndpoint {
         let torque_ready = event_service(&node, &names.torque_ready)?;
         let torque_publisher = torque.publisher_builder().create().map_err(|e| {
             if format!("{e:?}").contains("ExceedsMaxSupportedPublishers") {
-                TransportSetupError::SecondController { prefix: prefix.to_string() }
+                TransportSetupError::SecondController {
+                    prefix: prefix.to_string(),
+                }
             } else {
                 port_error(&names.torque, e)
             }
@@ -311,8 +347,14 @@ impl ControllerEndpoint {
             .default_event_id(EventId::new(wire::EVENT_SAMPLE_READY))
             .create()
             .map_err(|e| port_error(&names.torque_ready, e))?;
-        let state_subscriber = state.subscriber_builder().create().map_err(|e| port_error(&names.state, e))?;
-        let state_listener = state_ready.listener_builder().create().map_err(|e| port_error(&names.state_ready, e))?;
+        let state_subscriber = state
+            .subscriber_builder()
+            .create()
+            .map_err(|e| port_error(&names.state, e))?;
+        let state_listener = state_ready
+            .listener_builder()
+            .create()
+            .map_err(|e| port_error(&names.state_ready, e))?;
         Ok(ControllerEndpoint {
             node,
             state_subscriber,
@@ -331,14 +373,21 @@ impl ControllerEndpoint {
     /// Older states still queued are skipped: a controller always answers the newest.
     /// Handshake states are always taken.
     #[inline]
-    pub fn wait_state(&self, after: Option<u64>, deadline_ns: u64, busy_poll: bool) -> (Option<StateSample>, bool) {
+    pub fn wait_state(
+        &self,
+        after: Option<u64>,
+        deadline_ns: u64,
+        busy_poll: bool,
+    ) -> (Option<StateSample>, bool) {
         let mut newest: Option<StateSample> = None;
         let subscriber = &self.state_subscriber;
         let (_, peer_dead) = wait_until(&self.state_listener, deadline_ns, busy_poll, || {
             while let Ok(Some(sample)) = subscriber.receive() {
                 let s = *sample;
                 let handshake = s.flags & wire::plant_flags::HANDSHAKE != 0;
-                if (handshake || after.is_none_or(|a| s.seq > a)) && newest.is_none_or(|n| s.seq > n.seq || handshake) {
+                if (handshake || after.is_none_or(|a| s.seq > a))
+                    && newest.is_none_or(|n| s.seq > n.seq || handshake)
+                {
                     newest = Some(s);
                 }
             }
@@ -350,9 +399,14 @@ impl ControllerEndpoint {
     /// Publishes a torque and wakes the plant.
     #[inline]
     pub fn publish_torque(&self, mut sample: TorqueSample) -> Result<(), String> {
-        let loan = self.torque_publisher.loan_uninit().map_err(|e| format!("{e:?}"))?;
+        let loan = self
+            .torque_publisher
+            .loan_uninit()
+            .map_err(|e| format!("{e:?}"))?;
         sample.publish_time_ns = monotonic_ns();
-        loan.write_payload(sample).send().map_err(|e| format!("{e:?}"))?;
+        loan.write_payload(sample)
+            .send()
+            .map_err(|e| format!("{e:?}"))?;
         let _ = self.torque_notifier.notify();
         Ok(())
     }

@@ -131,10 +131,17 @@ pub struct ServiceNames {
 /// Characters allowed in a prefix (it becomes part of file names under /dev/shm).
 pub fn validate_prefix(prefix: &str) -> Result<(), String> {
     if prefix.is_empty() || prefix.len() > 64 {
-        return Err(format!("service prefix {prefix:?} must have 1 to 64 characters"));
+        return Err(format!(
+            "service prefix {prefix:?} must have 1 to 64 characters"
+        ));
     }
-    if !prefix.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') {
-        return Err(format!("service prefix {prefix:?} may contain only letters, digits, '_' and '-'"));
+    if !prefix
+        .chars()
+        .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+    {
+        return Err(format!(
+            "service prefix {prefix:?} may contain only letters, digits, '_' and '-'"
+        ));
     }
     Ok(())
 }
@@ -171,8 +178,14 @@ mod tests {
         assert_eq!(core::mem::offset_of!(StateSample, q), 32);
         assert_eq!(core::mem::offset_of!(StateSample, qd), 80);
         assert_eq!(core::mem::offset_of!(TorqueSample, tau), 32);
-        assert_eq!(unsafe { <StateSample as iceoryx2::prelude::ZeroCopySend>::type_name() }, STATE_TYPE_NAME);
-        assert_eq!(unsafe { <TorqueSample as iceoryx2::prelude::ZeroCopySend>::type_name() }, TORQUE_TYPE_NAME);
+        assert_eq!(
+            unsafe { <StateSample as iceoryx2::prelude::ZeroCopySend>::type_name() },
+            STATE_TYPE_NAME
+        );
+        assert_eq!(
+            unsafe { <TorqueSample as iceoryx2::prelude::ZeroCopySend>::type_name() },
+            TORQUE_TYPE_NAME
+        );
     }
 
     #[test]

@@ -1,0 +1,419 @@
+//! Plant and controller as separate processes over iceoryx2. Every test runs in its own
+//! iceoryx2 domain and prefix, one at a time (they share the machine's two cores), and checks
+//! that it left nothing in /dev/shm or /tmp/iceoryx2.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use armhil::sim::read_trajectory_csv;
+use serde_json::Value;
+
+static SERIAL: Mutex<()> = Mutex::new(());
+
+/// An isolated iceoryx2 domain + prefix + output folder for one test.
+struct Isolation {
+    domain: String,
+    prefix: String,
+    out: PathBuf,
+}
+
+impl Isolation {
+    fn new(tag: &str) -> Self {
+        let domain = format!("ahil{}{}_", std::process::id(), tag.replace('-', ""));
+        let out = std::env::temp_dir().join(format!("armhil-hil-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        Isolation {
+            domain,
+            prefix: format!("test-{tag}"),
+            out,
+        }
+    }
+
+    fn common_args(&self, extra: &[&str]) -> Vec<String> {
+        let mut args = vec![
+            "--domain".into(),
+            self.domain.clone(),
+            "--prefix".into(),
+            self.prefix.clone(),
+            "--no-rt".into(),
+        ];
+        args.extend(extra.iter().map(|s| s.to_string()));
+        args
+    }
+
+    fn plant(&self, extra: &[&str]) -> Child {
+        let mut args = self.common_args(extra);
+        args.extend(["--out".into(), self.out.display().to_string()]);
+        Command::new(env!("CARGO_BIN_EXE_armhil-plant"))
+            .args(&args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    }
+
+    fn controller(&self, extra: &[&str]) -> Child {
+        Command::new(env!("CARGO_BIN_EXE_armhil-controller"))
+            .args(self.common_args(extra))
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    }
+
+    fn report(&self) -> Value {
+        serde_json::from_str(
+            &std::fs::read_to_string(self.out.join("report.json")).expect("report.json"),
+        )
+        .unwrap()
+    }
+
+    /// Nothing of this domain may remain once its processes are gone.
+    fn assert_clean(&self) {
+        armhil::transport::cleanup_dead_nodes(&self.domain);
+        armhil::transport::remove_domain(&self.domain);
+        let mut leftovers = Vec::new();
+        for dir in [Path::new("/dev/shm"), Path::new("/tmp/iceoryx2")] {
+            collect(dir, &self.domain, &mut leftovers);
+        }
+        assert!(leftovers.is_empty(), "left behind: {leftovers:?}");
+    }
+}
+
+fn collect(dir: &Path, needle: &str, out: &mut Vec<PathBuf>) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let path = e.path();
+        if path.is_dir() {
+            collect(&path, needle, out);
+        } else if path
+            .file_name()
+            .is_some_and(|n| n.to_string_lossy().contains(needle))
+        {
+            out.push(path);
+        }
+    }
+}
+
+impl Drop for Isolation {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.out);
+    }
+}
+
+fn finish(child: Child, limit: Duration) -> Output {
+    let started = Instant::now();
+    let mut child = child;
+    loop {
+        if child.try_wait().unwrap().is_some() {
+            return child.wait_with_output().unwrap();
+        }
+        if started.elapsed() > limit {
+            let _ = child.kill();
+            let out = child.wait_with_output().unwrap();
+            panic!(
+                "process did not finish in {limit:?}; stderr:\n{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).to_string()
+}
+
+const LIMIT: Duration = Duration::from_secs(60);
+
+#[test]
+fn lockstep_pair_is_bit_identical_to_the_offline_run() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("lockstep");
+    let plant = iso.plant(&["--mode", "lockstep"]);
+    let controller = iso.controller(&["--mode", "lockstep"]);
+    let c = finish(controller, LIMIT);
+    let p = finish(plant, LIMIT);
+    assert!(p.status.success(), "plant: {}", stderr(&p));
+    assert!(c.status.success(), "controller: {}", stderr(&c));
+
+    let sim_dir = iso.out.join("sim");
+    let out = Command::new(env!("CARGO_BIN_EXE_armhil"))
+        .args(["sim", "--no-plots", "--out", sim_dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let hil = read_trajectory_csv(&iso.out.join("trajectory.csv")).unwrap();
+    let sim = read_trajectory_csv(&sim_dir.join("trajectory.csv")).unwrap();
+    assert_eq!(hil.rows.len(), sim.rows.len());
+    assert_eq!(&hil.columns[..sim.columns.len()], &sim.columns[..]);
+    for (k, (a, b)) in hil.rows.iter().zip(&sim.rows).enumerate() {
+        for (c, (x, y)) in a.iter().zip(b).enumerate() {
+            assert!(
+                x.to_bits() == y.to_bits(),
+                "row {k} column {}: {x} vs {y}",
+                sim.columns[c]
+            );
+        }
+    }
+    let report = iso.report();
+    assert_eq!(report["missed"], 0);
+    assert_eq!(report["mode"], "lockstep");
+    iso.assert_clean();
+}
+
+#[test]
+fn realtime_run_completes_with_a_report() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("realtime");
+    let plant = iso.plant(&["--require", "0"]);
+    let controller = iso.controller(&[]);
+    let c = finish(controller, LIMIT);
+    let p = finish(plant, LIMIT);
+    assert!(p.status.success(), "plant: {}", stderr(&p));
+    assert!(c.status.success(), "controller: {}", stderr(&c));
+    let text = String::from_utf8_lossy(&p.stdout);
+    for part in [
+        "compliance",
+        "round_trip",
+        "plant_wake_lateness",
+        "plant_step_compute",
+        "controller_compute",
+        "p99.99",
+    ] {
+        assert!(text.contains(part), "report lacks {part}:\n{text}");
+    }
+    let report = iso.report();
+    assert_eq!(report["ticks"], 2001);
+    assert_eq!(report["rows_written"], 2001);
+    assert_eq!(report["rows_dropped"], 0);
+    let answered = report["answered"].as_u64().unwrap();
+    let compliance = report["compliance_percent"].as_f64().unwrap();
+    assert!((compliance - 100.0 * answered as f64 / 2001.0).abs() < 1e-9);
+    assert!(
+        answered > 1500,
+        "only {answered} of 2001 ticks answered in time"
+    );
+    let rtt = &report["latency"][0];
+    assert_eq!(rtt["name"], "round_trip");
+    assert!(rtt["p50_us"].as_f64().unwrap() > 0.0);
+    assert!(rtt["p50_us"].as_f64().unwrap() <= rtt["p99_us"].as_f64().unwrap());
+    for f in [
+        "round_trip.hgrm",
+        "plant_wake_lateness.hgrm",
+        "plant_step_compute.hgrm",
+        "controller_compute.hgrm",
+    ] {
+        let text = std::fs::read_to_string(iso.out.join(f)).unwrap();
+        assert!(
+            text.starts_with("       Value     Percentile TotalCount 1/(1-Percentile)"),
+            "{f}"
+        );
+        assert!(text.contains("#[Max"), "{f}");
+    }
+    let png = std::fs::read(iso.out.join("latency.png")).unwrap();
+    assert!(png.starts_with(b"\x89PNG"));
+    // The CSV: sim columns + rtt_us, missed, faulted.
+    let csv = read_trajectory_csv(&iso.out.join("trajectory.csv")).unwrap();
+    assert_eq!(csv.columns.last().unwrap(), "faulted");
+    // The tracking matches the offline figures (the controller is the same, the loop too).
+    let e1 = report["plant"]["max_abs_error_after_0p5s_rad"][0]
+        .as_f64()
+        .unwrap();
+    assert!((e1 - 0.144).abs() < 0.01, "joint 1 max |e| {e1}");
+    iso.assert_clean();
+}
+
+#[test]
+fn killed_controller_faults_the_plant_safely_and_a_restarted_one_reconnects() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("kill");
+    let plant = iso.plant(&["--require", "0", "--duration", "3"]);
+    // The first controller dies without cleaning up at tick 800 (as kill -9 would).
+    let first = iso.controller(&["--duration", "3", "--inject", "abort:800"]);
+    let f = finish(first, LIMIT);
+    assert!(!f.status.success());
+    std::thread::sleep(Duration::from_millis(300));
+    let second = iso.controller(&["--duration", "3"]);
+    let s = finish(second, LIMIT);
+    let p = finish(plant, LIMIT);
+    assert!(p.status.success(), "plant: {}", stderr(&p));
+    assert!(s.status.success(), "second controller: {}", stderr(&s));
+    let report = iso.report();
+    assert!(report["faults_entered"].as_u64().unwrap() >= 1, "{report}");
+    assert!(report["resumed"].as_u64().unwrap() >= 1, "{report}");
+    assert!(stderr(&p).contains("braking"), "{}", stderr(&p));
+    // While faulted the arm is braked: no motion, no torque.
+    let csv = read_trajectory_csv(&iso.out.join("trajectory.csv")).unwrap();
+    let faulted = csv.column("faulted").unwrap();
+    let braked: Vec<&Vec<f64>> = csv.rows.iter().filter(|r| r[faulted] == 1.0).collect();
+    assert!(braked.len() > 100, "{} braked ticks", braked.len());
+    let qd1 = csv.column("qd1").unwrap();
+    for pair in braked.windows(2).skip(1) {
+        assert_eq!(pair[1][qd1], 0.0, "braked joint moved");
+    }
+    // After the restart it tracks again: the last rows are not faulted.
+    assert_eq!(csv.rows.last().unwrap()[faulted], 0.0);
+    iso.assert_clean();
+}
+
+#[test]
+fn nan_torques_are_rejected_and_counted() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("nan");
+    let plant = iso.plant(&["--require", "0"]);
+    let controller = iso.controller(&["--inject", "nan:1000"]);
+    let c = finish(controller, LIMIT);
+    let p = finish(plant, LIMIT);
+    assert!(p.status.success(), "plant: {}", stderr(&p));
+    assert!(c.status.success());
+    let report = iso.report();
+    let rejected = report["plant"]["faults"]["non_finite_torque"]
+        .as_u64()
+        .unwrap();
+    assert!(rejected > 900, "{rejected} NaN samples counted");
+    let final_q = report["plant"]["final_q"].as_array().unwrap();
+    assert!(final_q
+        .iter()
+        .all(|x| x.as_f64().is_some_and(f64::is_finite)));
+    iso.assert_clean();
+}
+
+#[test]
+fn a_second_plant_on_the_same_prefix_is_refused() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("second");
+    let first = iso.plant(&["--require", "0"]);
+    std::thread::sleep(Duration::from_millis(500));
+    let second = finish(iso.plant(&["--require", "0"]), LIMIT);
+    assert_eq!(second.status.code(), Some(2));
+    assert!(
+        stderr(&second).contains("another armhil-plant is already running"),
+        "{}",
+        stderr(&second)
+    );
+    let controller = iso.controller(&[]);
+    let c = finish(controller, LIMIT);
+    let p = finish(first, LIMIT);
+    assert!(p.status.success() && c.status.success());
+    iso.assert_clean();
+}
+
+#[test]
+fn controller_reports_a_dead_plant() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("deadplant");
+    let mut plant = iso.plant(&["--require", "0", "--duration", "30"]);
+    let controller = iso.controller(&["--duration", "30"]);
+    std::thread::sleep(Duration::from_millis(1500));
+    plant.kill().unwrap(); // SIGKILL
+    let _ = plant.wait();
+    let c = finish(controller, LIMIT);
+    assert_eq!(c.status.code(), Some(3), "{}", stderr(&c));
+    assert!(stderr(&c).contains("died"), "{}", stderr(&c));
+    iso.assert_clean();
+}
+
+#[test]
+fn sigint_flushes_a_complete_csv_and_prints_the_report() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("sigint");
+    let plant = iso.plant(&["--require", "0", "--duration", "30"]);
+    let controller = iso.controller(&["--duration", "30"]);
+    std::thread::sleep(Duration::from_millis(2000));
+    // SAFETY: signalling our own child.
+    unsafe { libc::kill(plant.id() as i32, libc::SIGINT) };
+    let p = finish(plant, LIMIT);
+    let c = finish(controller, LIMIT);
+    assert_eq!(
+        p.status.code(),
+        Some(1),
+        "an interrupted run is not a pass: {}",
+        stderr(&p)
+    );
+    assert!(String::from_utf8_lossy(&p.stdout).contains("run interrupted"));
+    assert!(
+        c.status.success(),
+        "controller exits cleanly on the plant's stop: {}",
+        stderr(&c)
+    );
+    let csv = read_trajectory_csv(&iso.out.join("trajectory.csv")).unwrap();
+    let report = iso.report();
+    assert_eq!(
+        csv.rows.len() as u64,
+        report["rows_written"].as_u64().unwrap()
+    );
+    assert!(csv.rows.len() > 500, "{} rows", csv.rows.len());
+    assert_eq!(report["rows_dropped"], 0);
+    iso.assert_clean();
+}
+
+#[test]
+fn a_peer_with_an_incompatible_payload_gets_a_clear_error() {
+    use iceoryx2::prelude::*;
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("wrongtype");
+    {
+        #[repr(C)]
+        #[derive(Debug, Clone, Copy, ZeroCopySend)]
+        #[type_name("armhil.StateSample.v0")]
+        struct OldState {
+            seq: u64,
+            q: [f64; 6],
+        }
+        let config = armhil::transport::domain_config(&iso.domain).unwrap();
+        let node = NodeBuilder::new()
+            .config(&config)
+            .create::<ipc::Service>()
+            .unwrap();
+        let name = armhil::wire::ServiceNames::new(&iso.prefix).state;
+        let _service = node
+            .service_builder(&ServiceName::new(&name).unwrap())
+            .publish_subscribe::<OldState>()
+            .create()
+            .unwrap();
+        let p = finish(iso.plant(&["--require", "0"]), LIMIT);
+        assert_eq!(p.status.code(), Some(2));
+        let err = stderr(&p);
+        assert!(
+            err.contains("incompatible payload") && err.contains("armhil.StateSample.v1"),
+            "{err}"
+        );
+    }
+    iso.assert_clean();
+}
+
+#[test]
+fn hil_binaries_have_help_and_refuse_bad_input() {
+    for bin in [
+        env!("CARGO_BIN_EXE_armhil-plant"),
+        env!("CARGO_BIN_EXE_armhil-controller"),
+    ] {
+        let help = Command::new(bin).arg("--help").output().unwrap();
+        assert!(help.status.success());
+        assert!(String::from_utf8_lossy(&help.stdout).contains("--prefix"));
+        let bad = Command::new(bin)
+            .args(["--prefix", "a/b"])
+            .output()
+            .unwrap();
+        assert_eq!(bad.status.code(), Some(2));
+        assert!(String::from_utf8_lossy(&bad.stderr).contains("--prefix"));
+        let bad = Command::new(bin)
+            .args(["--deadline-us", "5000"])
+            .output()
+            .unwrap();
+        assert_eq!(bad.status.code(), Some(2));
+        assert!(String::from_utf8_lossy(&bad.stderr).contains("--deadline-us"));
+    }
+    let help = Command::new(env!("CARGO_BIN_EXE_armhil"))
+        .args(["run", "--help"])
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&help.stdout).contains("--prefix"));
+}
