@@ -8,6 +8,7 @@ pub mod config;
 pub mod control;
 pub mod dynamics;
 pub mod eval;
+pub mod ffi;
 pub mod friction;
 pub mod hil;
 pub mod model;

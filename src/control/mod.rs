@@ -16,6 +16,20 @@ pub use open_loop::{OpenLoopProfile, OpenLoopTorque};
 pub use pd::{PdGains, PdGravity};
 pub use trajectory::{Trajectory, TrajectorySample};
 
+/// A controller from a closure `f(t, q, q̇) -> τ` (no evolving state of its own).
+pub struct FnController<F>(pub F);
+
+impl<const N: usize, F> Controller<N> for FnController<F>
+where
+    F: FnMut(f64, &JointVector<N>, &JointVector<N>) -> JointVector<N>,
+{
+    fn reset(&mut self) {}
+
+    fn update(&mut self, t: f64, q: &JointVector<N>, qd: &JointVector<N>) -> JointVector<N> {
+        (self.0)(t, q, qd)
+    }
+}
+
 use crate::dynamics::JointVector;
 
 /// A joint-space controller run once per control period.
@@ -32,6 +46,8 @@ pub trait Controller<const N: usize> {
     }
 
     /// Gravity torque of the controller's model, used to hold the arm before the first
-    /// command arrives (delayed loops), N m.
-    fn gravity_hold(&mut self, q: &JointVector<N>) -> JointVector<N>;
+    /// command arrives (delayed loops), N m. Zero unless the controller has a model.
+    fn gravity_hold(&mut self, _q: &JointVector<N>) -> JointVector<N> {
+        JointVector::<N>::zeros()
+    }
 }

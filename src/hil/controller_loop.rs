@@ -189,19 +189,6 @@ pub fn run_controller<C: Controller<JOINTS>>(
                 state.abi_version
             )));
         }
-        if state.flags & plant_flags::HANDSHAKE != 0 {
-            // Presence only: answer without running the controller.
-            let hello = TorqueSample {
-                abi_version: ABI_VERSION,
-                flags: 0,
-                seq: state.seq,
-                publish_time_ns: 0,
-                compute_time_ns: 0,
-                tau: [0.0; JOINTS],
-            };
-            endpoint.publish_torque(hello).map_err(HilError::Wire)?;
-            continue;
-        }
         let started = monotonic_ns();
         let tau = controller.update(
             state.sim_time_s,

@@ -31,3 +31,39 @@ pub enum HilError {
     #[error("{0}")]
     Wire(String),
 }
+
+/// The shortest way to bring your own Rust controller: connect `controller` to the plant on
+/// `prefix` (iceoryx2's default domain, no real-time settings: apply your own) and answer
+/// every state until the plant ends the run, dies or stalls, or SIGINT/SIGTERM arrives (call
+/// [`crate::timing::install_stop_handler`] first for the latter).
+///
+/// ```no_run
+/// use armhil::control::FnController;
+/// use armhil::dynamics::JointVector;
+/// let mut hold_still = FnController(|_t: f64, q: &JointVector<6>, qd: &JointVector<6>| -(q * 50.0 + qd * 5.0));
+/// let outcome = armhil::hil::serve("default", &mut hold_still).unwrap();
+/// println!("{outcome:?}");
+/// ```
+pub fn serve<C: crate::control::Controller<{ crate::wire::JOINTS }>>(
+    prefix: &str,
+    controller: &mut C,
+) -> Result<ControllerExit, HilError> {
+    let hil = crate::config::HilConfig {
+        plant_cpu: None,
+        controller_cpu: None,
+        plant_priority: None,
+        controller_priority: None,
+        lock_memory: false,
+        cpu_dma_latency: false,
+        ..Default::default()
+    };
+    run_controller(
+        controller,
+        &ControllerRunOptions {
+            domain: crate::transport::DEFAULT_DOMAIN.to_string(),
+            prefix: prefix.to_string(),
+            hil,
+            inject: None,
+        },
+    )
+}

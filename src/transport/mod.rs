@@ -370,8 +370,9 @@ impl ControllerEndpoint {
     }
 
     /// Waits for the newest state with a seq above `after` (None: any) until `deadline_ns`.
-    /// Older states still queued are skipped: a controller always answers the newest.
-    /// Handshake states are always taken.
+    /// Older states still queued are skipped: a controller always answers the newest. The
+    /// plant's handshake states are answered here (a zero torque with their seq) and never
+    /// returned.
     #[inline]
     pub fn wait_state(
         &self,
@@ -380,16 +381,26 @@ impl ControllerEndpoint {
         busy_poll: bool,
     ) -> (Option<StateSample>, bool) {
         let mut newest: Option<StateSample> = None;
+        let mut handshake: Option<u64> = None;
         let subscriber = &self.state_subscriber;
         let (_, peer_dead) = wait_until(&self.state_listener, deadline_ns, busy_poll, || {
             while let Ok(Some(sample)) = subscriber.receive() {
                 let s = *sample;
-                let handshake = s.flags & wire::plant_flags::HANDSHAKE != 0;
-                if (handshake || after.is_none_or(|a| s.seq > a))
-                    && newest.is_none_or(|n| s.seq > n.seq || handshake)
-                {
+                if s.flags & wire::plant_flags::HANDSHAKE != 0 {
+                    handshake = Some(s.seq);
+                } else if after.is_none_or(|a| s.seq > a) && newest.is_none_or(|n| s.seq > n.seq) {
                     newest = Some(s);
                 }
+            }
+            if let Some(seq) = handshake.take() {
+                let _ = self.publish_torque(TorqueSample {
+                    abi_version: ABI_VERSION,
+                    flags: 0,
+                    seq,
+                    publish_time_ns: 0,
+                    compute_time_ns: 0,
+                    tau: [0.0; wire::JOINTS],
+                });
             }
             newest.is_some()
         });

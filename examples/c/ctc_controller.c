@@ -1,0 +1,83 @@
+/*
+ * Computed-torque controller (Truc & Lam 2020, eq. 22) in C against a running armhil-plant:
+ *   tau = M(q) (qdd_d + Kd e_dot + Kp e) + C(q, qd) qd + g(q),  e = q_d - q,
+ * with the paper's omega_n = [15 15 15 25 25 30], Kd = 2 omega_n, Kp = omega_n^2, tracking
+ * eq. 24: q_d,i = A_i sin(2 pi t), A = [2 1.5 1 2.5 2 3].
+ *
+ * Usage: ctc_controller [PREFIX] [DOMAIN]   (defaults: "default", iceoryx2's default)
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "armhil.h"
+
+int main(int argc, char **argv) {
+    const char *prefix = argc > 1 ? argv[1] : "default";
+    const char *domain = argc > 2 ? argv[2] : NULL;
+    const double amplitude[ARMHIL_JOINTS] = {2.0, 1.5, 1.0, 2.5, 2.0, 3.0};
+    const double omega_n[ARMHIL_JOINTS] = {15.0, 15.0, 15.0, 25.0, 25.0, 30.0};
+    const double w = 2.0 * M_PI;
+
+    armhil_model *model = NULL;
+    if (armhil_model_load(NULL, &model) != ARMHIL_OK) {
+        fprintf(stderr, "ctc_controller: model: %s\n", armhil_last_error());
+        return 2;
+    }
+    armhil_client *client = NULL;
+    int rc = armhil_connect(domain, prefix, &client);
+    if (rc != ARMHIL_OK) {
+        fprintf(stderr, "ctc_controller: %s: %s\n", armhil_strerror(rc), armhil_last_error());
+        return 2;
+    }
+    uint64_t answered = 0;
+    int waited_ms = 0;
+    for (;;) {
+        armhil_state s;
+        rc = armhil_wait_state(client, 100000 /* 100 ms */, &s);
+        if (rc == ARMHIL_TIMEOUT) {
+            waited_ms += 100;
+            /* Give the plant 10 s to appear, then 1 s of silence at most. */
+            if ((answered == 0 && waited_ms >= 10000) || (answered > 0 && waited_ms >= 1000)) {
+                fprintf(stderr, "ctc_controller: no state for %d ms: plant %s\n", waited_ms,
+                        armhil_plant_alive(client) ? "stalled" : "gone");
+                armhil_disconnect(client);
+                armhil_model_free(model);
+                return 3;
+            }
+            continue;
+        }
+        if (rc != ARMHIL_OK) {
+            fprintf(stderr, "ctc_controller: %s: %s\n", armhil_strerror(rc), armhil_last_error());
+            break;
+        }
+        waited_ms = 0;
+        uint64_t started = armhil_now_ns();
+        double v[ARMHIL_JOINTS], tau[ARMHIL_JOINTS];
+        for (int i = 0; i < ARMHIL_JOINTS; i++) {
+            double phase = w * s.sim_time_s;
+            double q_d = amplitude[i] * sin(phase);
+            double qd_d = amplitude[i] * w * cos(phase);
+            double qdd_d = -amplitude[i] * w * w * sin(phase);
+            double kp = omega_n[i] * omega_n[i], kd = 2.0 * omega_n[i];
+            v[i] = qdd_d + kd * (qd_d - s.qd[i]) + kp * (q_d - s.q[i]);
+        }
+        armhil_model_inverse_dynamics(model, s.q, s.qd, v, tau);
+        rc = armhil_send_torque(client, s.seq, tau, armhil_now_ns() - started);
+        if (rc != ARMHIL_OK) {
+            fprintf(stderr, "ctc_controller: %s: %s\n", armhil_strerror(rc), armhil_last_error());
+            break;
+        }
+        answered++;
+        if (s.flags & ARMHIL_FLAG_STOPPING) {
+            fprintf(stderr, "ctc_controller: plant finished the run; answered %llu states\n",
+                    (unsigned long long)answered);
+            armhil_disconnect(client);
+            armhil_model_free(model);
+            return 0;
+        }
+    }
+    armhil_disconnect(client);
+    armhil_model_free(model);
+    return 1;
+}

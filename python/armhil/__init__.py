@@ -1,0 +1,36 @@
+"""armhil for Python: write a controller for a running armhil-plant.
+
+    from armhil import Client
+    with Client("default") as c:
+        while (s := c.wait_state(1.0)) is not None:
+            c.send_torque(s.seq, my_law(s.sim_time_s, s.q, s.qd))
+            if s.flags & FLAG_STOPPING:
+                break
+"""
+
+from .client import ArmhilError, Client
+from .model import Model
+from .wire import (
+    ABI_VERSION,
+    FLAG_FAULTED,
+    FLAG_LOCKSTEP,
+    FLAG_RUNNING,
+    FLAG_STOPPING,
+    JOINTS,
+    StateSample,
+    TorqueSample,
+)
+
+__all__ = [
+    "ABI_VERSION",
+    "ArmhilError",
+    "Client",
+    "FLAG_FAULTED",
+    "FLAG_LOCKSTEP",
+    "FLAG_RUNNING",
+    "FLAG_STOPPING",
+    "JOINTS",
+    "Model",
+    "StateSample",
+    "TorqueSample",
+]

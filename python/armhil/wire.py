@@ -1,0 +1,82 @@
+"""The armhil wire, ABI v1 (src/wire/mod.rs, docs/wire.md): ctypes mirrors of the samples
+and the one settings spec every peer must use."""
+
+import ctypes
+
+ABI_VERSION = 1
+JOINTS = 6
+
+FLAG_RUNNING = 1
+FLAG_FAULTED = 2
+FLAG_STOPPING = 4
+FLAG_LOCKSTEP = 8
+FLAG_HANDSHAKE = 16
+
+EVENT_SAMPLE_READY = 1
+EVENT_PEER_DEAD = 2
+
+# Whoever creates a service fixes these; every peer must ask for exactly these.
+SUBSCRIBER_BUFFER = 4
+HISTORY = 0
+MAX_STATE_PUBLISHERS = 1
+MAX_TORQUE_PUBLISHERS = 1
+MAX_SUBSCRIBERS = 4
+MAX_EVENT_PORTS = 4
+MAX_NODES = 8
+
+DEFAULT_DOMAIN = "iox2_"
+
+
+class StateSample(ctypes.Structure):
+    """armhil.StateSample.v1 (128 bytes): the plant's state at the start of period `seq`."""
+
+    _fields_ = [
+        ("abi_version", ctypes.c_uint32),
+        ("flags", ctypes.c_uint32),
+        ("seq", ctypes.c_uint64),
+        ("sim_time_s", ctypes.c_double),
+        ("publish_time_ns", ctypes.c_uint64),
+        ("q", ctypes.c_double * JOINTS),
+        ("qd", ctypes.c_double * JOINTS),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "armhil.StateSample.v1"
+
+
+class TorqueSample(ctypes.Structure):
+    """armhil.TorqueSample.v1 (80 bytes): the answer to the state with the same `seq`."""
+
+    _fields_ = [
+        ("abi_version", ctypes.c_uint32),
+        ("flags", ctypes.c_uint32),
+        ("seq", ctypes.c_uint64),
+        ("publish_time_ns", ctypes.c_uint64),
+        ("compute_time_ns", ctypes.c_uint64),
+        ("tau", ctypes.c_double * JOINTS),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "armhil.TorqueSample.v1"
+
+
+assert ctypes.sizeof(StateSample) == 128 and ctypes.sizeof(TorqueSample) == 80
+
+
+def service_names(prefix: str) -> dict:
+    return {
+        "state": f"armhil/{prefix}/state",
+        "state_ready": f"armhil/{prefix}/state_ready",
+        "torque": f"armhil/{prefix}/torque",
+        "torque_ready": f"armhil/{prefix}/torque_ready",
+    }
+
+
+def plant_node_name(prefix: str) -> str:
+    return f"armhil-plant.{prefix}"
+
+
+def controller_node_name(prefix: str) -> str:
+    return f"armhil-controller.{prefix}"

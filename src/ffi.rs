@@ -1,0 +1,362 @@
+//! The C API (`include/armhil.h`): a controller's side of the wire, plus the robot model so
+//! that a C controller can compute inverse dynamics. Built into `libarmhil.so` (cdylib).
+//!
+//! Every function returns an `ARMHIL_*` code; `armhil_last_error()` gives the message of the
+//! last failure on the calling thread. No function panics across the boundary.
+
+use std::cell::RefCell;
+use std::ffi::{c_char, c_int, CStr, CString};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+use crate::config;
+use crate::dynamics::{self, JointVector, Workspace};
+use crate::model::RobotModel;
+use crate::timing::monotonic_ns;
+use crate::transport::{ControllerEndpoint, PeerState, TransportSetupError};
+use crate::wire::{self, StateSample, TorqueSample, ABI_VERSION, JOINTS};
+
+pub const ARMHIL_OK: c_int = 0;
+pub const ARMHIL_TIMEOUT: c_int = 1;
+pub const ARMHIL_E_INVALID_ARGUMENT: c_int = -1;
+pub const ARMHIL_E_INCOMPATIBLE: c_int = -2;
+pub const ARMHIL_E_CONNECT: c_int = -3;
+pub const ARMHIL_E_SECOND_CONTROLLER: c_int = -4;
+pub const ARMHIL_E_SEND: c_int = -5;
+pub const ARMHIL_E_MODEL: c_int = -6;
+pub const ARMHIL_E_PLANT_GONE: c_int = -7;
+pub const ARMHIL_E_INTERNAL: c_int = -99;
+
+thread_local! {
+    static LAST_ERROR: RefCell<CString> = RefCell::new(CString::default());
+}
+
+fn fail(code: c_int, message: impl Into<String>) -> c_int {
+    let text = message.into().replace('\0', " ");
+    LAST_ERROR.with(|e| *e.borrow_mut() = CString::new(text).unwrap_or_default());
+    code
+}
+
+fn guarded(f: impl FnOnce() -> c_int) -> c_int {
+    catch_unwind(AssertUnwindSafe(f))
+        .unwrap_or_else(|_| fail(ARMHIL_E_INTERNAL, "internal error (panic caught)"))
+}
+
+/// # Safety
+/// `s` is NULL or a NUL-terminated string.
+unsafe fn string_arg(s: *const c_char, default: &str) -> Result<String, c_int> {
+    if s.is_null() {
+        return Ok(default.to_string());
+    }
+    // SAFETY: the caller promises a NUL-terminated string.
+    unsafe { CStr::from_ptr(s) }
+        .to_str()
+        .map(str::to_string)
+        .map_err(|_| fail(ARMHIL_E_INVALID_ARGUMENT, "string argument is not UTF-8"))
+}
+
+/// A connected controller.
+pub struct ArmhilClient {
+    endpoint: ControllerEndpoint,
+    last_seq: Option<u64>,
+    domain: String,
+    prefix: String,
+}
+
+/// Wire state as C sees it (same layout as [`StateSample`]).
+pub type ArmhilState = StateSample;
+
+/// Text for a code.
+#[no_mangle]
+pub extern "C" fn armhil_strerror(code: c_int) -> *const c_char {
+    let s: &'static CStr = match code {
+        ARMHIL_OK => c"ok",
+        ARMHIL_TIMEOUT => c"timeout: no new state",
+        ARMHIL_E_INVALID_ARGUMENT => c"invalid argument",
+        ARMHIL_E_INCOMPATIBLE => c"incompatible wire (another armhil ABI version or payload type)",
+        ARMHIL_E_CONNECT => c"cannot connect",
+        ARMHIL_E_SECOND_CONTROLLER => c"another controller is connected on this prefix",
+        ARMHIL_E_SEND => c"cannot send",
+        ARMHIL_E_MODEL => c"robot model error",
+        ARMHIL_E_PLANT_GONE => c"the plant died or left",
+        _ => c"internal error",
+    };
+    s.as_ptr()
+}
+
+/// The message of the last failure on this thread (empty if none). Valid until the next call
+/// on this thread.
+#[no_mangle]
+pub extern "C" fn armhil_last_error() -> *const c_char {
+    LAST_ERROR.with(|e| e.borrow().as_ptr())
+}
+
+/// CLOCK_MONOTONIC, ns.
+#[no_mangle]
+pub extern "C" fn armhil_now_ns() -> u64 {
+    monotonic_ns()
+}
+
+/// The wire ABI version this library speaks.
+#[no_mangle]
+pub extern "C" fn armhil_abi_version() -> u32 {
+    ABI_VERSION
+}
+
+/// Connects a controller on `prefix` in iceoryx2 `domain` (NULL: iceoryx2's default).
+///
+/// # Safety
+/// `domain` is NULL or a C string, `prefix` a C string, `out` a valid pointer.
+#[no_mangle]
+pub unsafe extern "C" fn armhil_connect(
+    domain: *const c_char,
+    prefix: *const c_char,
+    out: *mut *mut ArmhilClient,
+) -> c_int {
+    guarded(|| {
+        if out.is_null() || prefix.is_null() {
+            return fail(ARMHIL_E_INVALID_ARGUMENT, "prefix and out must not be NULL");
+        }
+        // SAFETY: checked for NULL; the caller promises C strings.
+        let (domain, prefix) = match unsafe {
+            (
+                string_arg(domain, crate::transport::DEFAULT_DOMAIN),
+                string_arg(prefix, ""),
+            )
+        } {
+            (Ok(d), Ok(p)) => (d, p),
+            (Err(c), _) | (_, Err(c)) => return c,
+        };
+        match ControllerEndpoint::open(&domain, &prefix) {
+            Ok(endpoint) => {
+                let client = Box::new(ArmhilClient {
+                    endpoint,
+                    last_seq: None,
+                    domain,
+                    prefix,
+                });
+                // SAFETY: `out` is valid per the contract.
+                unsafe { *out = Box::into_raw(client) };
+                ARMHIL_OK
+            }
+            Err(e) => {
+                let code = match &e {
+                    TransportSetupError::IncompatibleWire { .. } => ARMHIL_E_INCOMPATIBLE,
+                    TransportSetupError::SecondController { .. } => ARMHIL_E_SECOND_CONTROLLER,
+                    TransportSetupError::BadPrefix(_) => ARMHIL_E_INVALID_ARGUMENT,
+                    _ => ARMHIL_E_CONNECT,
+                };
+                fail(code, e.to_string())
+            }
+        }
+    })
+}
+
+/// Waits up to `timeout_us` for a state newer than the last one returned. `ARMHIL_OK` fills
+/// `out`; `ARMHIL_TIMEOUT` if none came (the plant may be starting, stalled or gone: see
+/// `armhil_plant_alive`). A state with `ARMHIL_FLAG_STOPPING` is the last of the run.
+///
+/// # Safety
+/// `client` comes from `armhil_connect`; `out` is valid.
+#[no_mangle]
+pub unsafe extern "C" fn armhil_wait_state(
+    client: *mut ArmhilClient,
+    timeout_us: u64,
+    out: *mut ArmhilState,
+) -> c_int {
+    guarded(|| {
+        if client.is_null() || out.is_null() {
+            return fail(ARMHIL_E_INVALID_ARGUMENT, "client and out must not be NULL");
+        }
+        // SAFETY: valid per the contract.
+        let client = unsafe { &mut *client };
+        let (state, _) =
+            client
+                .endpoint
+                .wait_state(client.last_seq, monotonic_ns() + timeout_us * 1000, false);
+        match state {
+            Some(s) if s.abi_version != ABI_VERSION => fail(
+                ARMHIL_E_INCOMPATIBLE,
+                format!(
+                    "the plant speaks wire ABI {} but this library speaks {ABI_VERSION}",
+                    s.abi_version
+                ),
+            ),
+            Some(s) => {
+                client.last_seq = Some(s.seq);
+                // SAFETY: valid per the contract.
+                unsafe { *out = s };
+                ARMHIL_OK
+            }
+            None => ARMHIL_TIMEOUT,
+        }
+    })
+}
+
+/// Sends the torque answering state `seq` (N m, `ARMHIL_JOINTS` values).
+///
+/// # Safety
+/// `client` comes from `armhil_connect`; `tau` points to 6 doubles.
+#[no_mangle]
+pub unsafe extern "C" fn armhil_send_torque(
+    client: *mut ArmhilClient,
+    seq: u64,
+    tau: *const f64,
+    compute_time_ns: u64,
+) -> c_int {
+    guarded(|| {
+        if client.is_null() || tau.is_null() {
+            return fail(ARMHIL_E_INVALID_ARGUMENT, "client and tau must not be NULL");
+        }
+        // SAFETY: valid per the contract.
+        let (client, tau) = unsafe { (&mut *client, std::slice::from_raw_parts(tau, JOINTS)) };
+        let mut sample = TorqueSample {
+            abi_version: ABI_VERSION,
+            flags: 0,
+            seq,
+            publish_time_ns: 0,
+            compute_time_ns,
+            tau: [0.0; JOINTS],
+        };
+        sample.tau.copy_from_slice(tau);
+        match client.endpoint.publish_torque(sample) {
+            Ok(()) => ARMHIL_OK,
+            Err(e) => fail(ARMHIL_E_SEND, e),
+        }
+    })
+}
+
+/// 1 if the plant on the client's prefix is alive, 0 if it died or is absent.
+///
+/// # Safety
+/// `client` comes from `armhil_connect`.
+#[no_mangle]
+pub unsafe extern "C" fn armhil_plant_alive(client: *const ArmhilClient) -> c_int {
+    guarded(|| {
+        if client.is_null() {
+            return fail(ARMHIL_E_INVALID_ARGUMENT, "client must not be NULL");
+        }
+        // SAFETY: valid per the contract.
+        let client = unsafe { &*client };
+        (crate::transport::peer_state(&client.domain, &wire::plant_node_name(&client.prefix))
+            == PeerState::Alive) as c_int
+    })
+}
+
+/// Disconnects and frees the client (NULL is ignored).
+///
+/// # Safety
+/// `client` comes from `armhil_connect` and is not used afterwards.
+#[no_mangle]
+pub unsafe extern "C" fn armhil_disconnect(client: *mut ArmhilClient) {
+    if !client.is_null() {
+        // SAFETY: ownership returns to Rust exactly once.
+        let _ = catch_unwind(AssertUnwindSafe(|| drop(unsafe { Box::from_raw(client) })));
+    }
+}
+
+/// A robot model with its workspace.
+pub struct ArmhilModel {
+    model: RobotModel<JOINTS>,
+    ws: Workspace<JOINTS>,
+}
+
+/// Loads a 6-joint robot description (.toml or .urdf); NULL loads the built-in IRB 120.
+///
+/// # Safety
+/// `path` is NULL or a C string; `out` is valid.
+#[no_mangle]
+pub unsafe extern "C" fn armhil_model_load(
+    path: *const c_char,
+    out: *mut *mut ArmhilModel,
+) -> c_int {
+    guarded(|| {
+        if out.is_null() {
+            return fail(ARMHIL_E_INVALID_ARGUMENT, "out must not be NULL");
+        }
+        let description = if path.is_null() {
+            Ok(config::irb120_description())
+        } else {
+            // SAFETY: the caller promises a C string.
+            match unsafe { string_arg(path, "") } {
+                Ok(p) => config::load_description(std::path::Path::new(&p)),
+                Err(c) => return c,
+            }
+        };
+        let model = match description.map_err(|e| e.to_string()).and_then(|d| {
+            d.into_model::<JOINTS>()
+                .map_err(|e| format!("{}: {}", e.field, e.reason))
+        }) {
+            Ok(m) => m,
+            Err(e) => return fail(ARMHIL_E_MODEL, e),
+        };
+        let ws = Workspace::new(&model);
+        // SAFETY: `out` is valid per the contract.
+        unsafe { *out = Box::into_raw(Box::new(ArmhilModel { model, ws })) };
+        ARMHIL_OK
+    })
+}
+
+fn vector(p: *const f64) -> JointVector<JOINTS> {
+    // SAFETY: callers checked for NULL; the contract says 6 doubles.
+    JointVector::<JOINTS>::from_column_slice(unsafe { std::slice::from_raw_parts(p, JOINTS) })
+}
+
+/// Inverse dynamics `tau = M(q) qdd + C(q, qd) qd + g(q)` (RNEA), N m.
+///
+/// # Safety
+/// `model` comes from `armhil_model_load`; the arrays hold 6 doubles.
+#[no_mangle]
+pub unsafe extern "C" fn armhil_model_inverse_dynamics(
+    model: *mut ArmhilModel,
+    q: *const f64,
+    qd: *const f64,
+    qdd: *const f64,
+    tau: *mut f64,
+) -> c_int {
+    guarded(|| {
+        if model.is_null() || q.is_null() || qd.is_null() || qdd.is_null() || tau.is_null() {
+            return fail(ARMHIL_E_INVALID_ARGUMENT, "NULL argument");
+        }
+        // SAFETY: valid per the contract.
+        let m = unsafe { &mut *model };
+        let result = dynamics::rnea(&m.model, &mut m.ws, &vector(q), &vector(qd), &vector(qdd));
+        // SAFETY: `tau` holds 6 doubles.
+        unsafe { std::slice::from_raw_parts_mut(tau, JOINTS) }.copy_from_slice(result.as_slice());
+        ARMHIL_OK
+    })
+}
+
+/// Gravity torque `g(q)`, N m.
+///
+/// # Safety
+/// `model` comes from `armhil_model_load`; the arrays hold 6 doubles.
+#[no_mangle]
+pub unsafe extern "C" fn armhil_model_gravity(
+    model: *mut ArmhilModel,
+    q: *const f64,
+    tau: *mut f64,
+) -> c_int {
+    guarded(|| {
+        if model.is_null() || q.is_null() || tau.is_null() {
+            return fail(ARMHIL_E_INVALID_ARGUMENT, "NULL argument");
+        }
+        // SAFETY: valid per the contract.
+        let m = unsafe { &mut *model };
+        let result = dynamics::gravity(&m.model, &mut m.ws, &vector(q));
+        // SAFETY: `tau` holds 6 doubles.
+        unsafe { std::slice::from_raw_parts_mut(tau, JOINTS) }.copy_from_slice(result.as_slice());
+        ARMHIL_OK
+    })
+}
+
+/// Frees a model (NULL is ignored).
+///
+/// # Safety
+/// `model` comes from `armhil_model_load` and is not used afterwards.
+#[no_mangle]
+pub unsafe extern "C" fn armhil_model_free(model: *mut ArmhilModel) {
+    if !model.is_null() {
+        // SAFETY: ownership returns to Rust exactly once.
+        drop(unsafe { Box::from_raw(model) });
+    }
+}
