@@ -18,7 +18,7 @@ struct Cli {
     #[command(flatten)]
     hil: HilArgs,
     /// Misbehave on purpose (tests): nan:TICK, inf:TICK, huge:TICK, old-seq:TICK,
-    /// stall:TICK:MS, abort:TICK.
+    /// stall:TICK:MS, abort:TICK, flood:TICK.
     #[arg(long)]
     inject: Option<FaultInjection>,
 }

@@ -154,9 +154,10 @@ pub struct Mismatch {
     pub inertia: Option<Vec<f64>>,
 }
 
-/// The reference trajectory.
+/// The reference trajectory (read from a flat table with a `kind` key, so that a type error
+/// names its key).
 #[derive(Clone, Debug, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[serde(try_from = "RawTrajectory")]
 pub enum TrajectoryConfig {
     /// The paper's eq. 24.
     PaperEq24,
@@ -164,9 +165,7 @@ pub enum TrajectoryConfig {
     Sinusoid {
         amplitude: Vec<f64>,
         frequency_hz: Vec<f64>,
-        #[serde(default)]
         phase_rad: Option<Vec<f64>>,
-        #[serde(default)]
         offset: Option<Vec<f64>>,
     },
     /// Quintic rest-to-rest segments through joint-space waypoints (rad) at given times (s).
@@ -176,19 +175,16 @@ pub enum TrajectoryConfig {
     },
 }
 
-/// The controller.
+/// The controller (read from a flat table with a `kind` key).
 #[derive(Clone, Debug, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[serde(try_from = "RawController")]
 pub enum ControllerConfig {
     /// Eq. 22 with `k_p = ω_n²`, `k_d = 2 ω_n`.
     ComputedTorque {
         omega_n: Vec<f64>,
         trajectory: TrajectoryConfig,
-        #[serde(default)]
         formulation: Formulation,
-        #[serde(default)]
         delay_samples: u32,
-        #[serde(default)]
         mismatch: Mismatch,
     },
     /// `τ = K_p e + K_d ė + g(q)`.
@@ -196,28 +192,203 @@ pub enum ControllerConfig {
         kp: Vec<f64>,
         kd: Vec<f64>,
         trajectory: TrajectoryConfig,
-        #[serde(default)]
         formulation: Formulation,
-        #[serde(default)]
         delay_samples: u32,
-        #[serde(default)]
         mismatch: Mismatch,
     },
     /// `τ = [g(q)] + A sin(2π f t)`.
     OpenLoop {
         amplitude: Vec<f64>,
         frequency_hz: f64,
-        #[serde(default)]
         gravity_compensation: bool,
         /// Evaluate the profile inside the integrator (continuous time, as the reference
         /// simulation does) instead of once per period.
-        #[serde(default)]
         continuous: bool,
-        #[serde(default)]
         formulation: Formulation,
-        #[serde(default)]
         mismatch: Mismatch,
     },
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum TrajectoryKind {
+    PaperEq24,
+    Sinusoid,
+    Waypoints,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawTrajectory {
+    kind: TrajectoryKind,
+    amplitude: Option<Vec<f64>>,
+    frequency_hz: Option<Vec<f64>>,
+    phase_rad: Option<Vec<f64>>,
+    offset: Option<Vec<f64>>,
+    times_s: Option<Vec<f64>>,
+    positions: Option<Vec<Vec<f64>>>,
+}
+
+/// Which keys a kind takes: `present` lists the keys given; returns an error naming the first
+/// key that is missing or does not apply.
+fn check_keys(
+    table: &str,
+    kind: &str,
+    present: &[(&str, bool)],
+    required: &[&str],
+    allowed: &[&str],
+) -> Result<(), String> {
+    for (key, given) in present {
+        if *given && !required.contains(key) && !allowed.contains(key) {
+            return Err(format!("{table}.{key} does not apply to kind = \"{kind}\""));
+        }
+        if !*given && required.contains(key) {
+            return Err(format!("{table}.{key} is required for kind = \"{kind}\""));
+        }
+    }
+    Ok(())
+}
+
+impl TryFrom<RawTrajectory> for TrajectoryConfig {
+    type Error = String;
+
+    fn try_from(r: RawTrajectory) -> Result<Self, String> {
+        let present = [
+            ("amplitude", r.amplitude.is_some()),
+            ("frequency_hz", r.frequency_hz.is_some()),
+            ("phase_rad", r.phase_rad.is_some()),
+            ("offset", r.offset.is_some()),
+            ("times_s", r.times_s.is_some()),
+            ("positions", r.positions.is_some()),
+        ];
+        let t = "controller.trajectory";
+        Ok(match r.kind {
+            TrajectoryKind::PaperEq24 => {
+                check_keys(t, "paper_eq24", &present, &[], &[])?;
+                TrajectoryConfig::PaperEq24
+            }
+            TrajectoryKind::Sinusoid => {
+                check_keys(
+                    t,
+                    "sinusoid",
+                    &present,
+                    &["amplitude", "frequency_hz"],
+                    &["phase_rad", "offset"],
+                )?;
+                TrajectoryConfig::Sinusoid {
+                    amplitude: r.amplitude.unwrap_or_default(),
+                    frequency_hz: r.frequency_hz.unwrap_or_default(),
+                    phase_rad: r.phase_rad,
+                    offset: r.offset,
+                }
+            }
+            TrajectoryKind::Waypoints => {
+                check_keys(t, "waypoints", &present, &["times_s", "positions"], &[])?;
+                TrajectoryConfig::Waypoints {
+                    times_s: r.times_s.unwrap_or_default(),
+                    positions: r.positions.unwrap_or_default(),
+                }
+            }
+        })
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum ControllerKind {
+    ComputedTorque,
+    PdGravity,
+    OpenLoop,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawController {
+    kind: ControllerKind,
+    omega_n: Option<Vec<f64>>,
+    kp: Option<Vec<f64>>,
+    kd: Option<Vec<f64>>,
+    trajectory: Option<TrajectoryConfig>,
+    formulation: Option<Formulation>,
+    delay_samples: Option<u32>,
+    mismatch: Option<Mismatch>,
+    amplitude: Option<Vec<f64>>,
+    frequency_hz: Option<f64>,
+    gravity_compensation: Option<bool>,
+    continuous: Option<bool>,
+}
+
+impl TryFrom<RawController> for ControllerConfig {
+    type Error = String;
+
+    fn try_from(r: RawController) -> Result<Self, String> {
+        let present = [
+            ("omega_n", r.omega_n.is_some()),
+            ("kp", r.kp.is_some()),
+            ("kd", r.kd.is_some()),
+            ("trajectory", r.trajectory.is_some()),
+            ("delay_samples", r.delay_samples.is_some()),
+            ("amplitude", r.amplitude.is_some()),
+            ("frequency_hz", r.frequency_hz.is_some()),
+            ("gravity_compensation", r.gravity_compensation.is_some()),
+            ("continuous", r.continuous.is_some()),
+        ];
+        let c = "controller";
+        let formulation = r.formulation.unwrap_or_default();
+        let mismatch = r.mismatch.unwrap_or_default();
+        Ok(match r.kind {
+            ControllerKind::ComputedTorque => {
+                check_keys(
+                    c,
+                    "computed_torque",
+                    &present,
+                    &["omega_n", "trajectory"],
+                    &["delay_samples"],
+                )?;
+                ControllerConfig::ComputedTorque {
+                    omega_n: r.omega_n.unwrap_or_default(),
+                    trajectory: r.trajectory.unwrap_or(TrajectoryConfig::PaperEq24),
+                    formulation,
+                    delay_samples: r.delay_samples.unwrap_or(0),
+                    mismatch,
+                }
+            }
+            ControllerKind::PdGravity => {
+                check_keys(
+                    c,
+                    "pd_gravity",
+                    &present,
+                    &["kp", "kd", "trajectory"],
+                    &["delay_samples"],
+                )?;
+                ControllerConfig::PdGravity {
+                    kp: r.kp.unwrap_or_default(),
+                    kd: r.kd.unwrap_or_default(),
+                    trajectory: r.trajectory.unwrap_or(TrajectoryConfig::PaperEq24),
+                    formulation,
+                    delay_samples: r.delay_samples.unwrap_or(0),
+                    mismatch,
+                }
+            }
+            ControllerKind::OpenLoop => {
+                check_keys(
+                    c,
+                    "open_loop",
+                    &present,
+                    &["amplitude", "frequency_hz"],
+                    &["gravity_compensation", "continuous"],
+                )?;
+                ControllerConfig::OpenLoop {
+                    amplitude: r.amplitude.unwrap_or_default(),
+                    frequency_hz: r.frequency_hz.unwrap_or_default(),
+                    gravity_compensation: r.gravity_compensation.unwrap_or(false),
+                    continuous: r.continuous.unwrap_or(false),
+                    formulation,
+                    mismatch,
+                }
+            }
+        })
+    }
 }
 
 /// Longest supported command delay, periods.

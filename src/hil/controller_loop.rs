@@ -26,6 +26,8 @@ pub enum FaultInjection {
     Stall { at: u64, ms: u64 },
     /// At tick `at`, die without cleaning up (as `kill -9` would).
     Abort { at: u64 },
+    /// From tick `from` on, send 10 torques per state (5 for older seqs, then 5 copies).
+    Flood { from: u64 },
 }
 
 impl std::str::FromStr for FaultInjection {
@@ -51,6 +53,7 @@ impl std::str::FromStr for FaultInjection {
                 ms: number(2)?,
             },
             "abort" => FaultInjection::Abort { at: number(1)? },
+            "flood" => FaultInjection::Flood { from: number(1)? },
             other => {
                 return Err(format!(
                     "unknown fault {other:?} (nan, inf, huge, old-seq, stall, abort)"
@@ -204,7 +207,22 @@ pub fn run_controller<C: Controller<JOINTS>>(
             tau: tau.into(),
         };
         inject(options.inject, state.seq, &mut sample);
-        endpoint.publish_torque(sample).map_err(HilError::Wire)?;
+        let copies = match options.inject {
+            Some(FaultInjection::Flood { from }) if state.seq >= from => {
+                for back in (1..=5).rev() {
+                    let stale = TorqueSample {
+                        seq: sample.seq.saturating_sub(back),
+                        ..sample
+                    };
+                    endpoint.publish_torque(stale).map_err(HilError::Wire)?;
+                }
+                5
+            }
+            _ => 1,
+        };
+        for _ in 0..copies {
+            endpoint.publish_torque(sample).map_err(HilError::Wire)?;
+        }
         answered += 1;
         last_seq = Some(state.seq);
         if state.flags & plant_flags::STOPPING != 0 {

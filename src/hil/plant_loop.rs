@@ -108,6 +108,7 @@ pub fn run_plant(
         }
         if monotonic_ns() - started > hil.startup_timeout_ms * 1_000_000 {
             let _ = recorder.finish();
+            let _ = std::fs::remove_file(&csv);
             return Err(HilError::NoController {
                 prefix: options.prefix.clone(),
                 timeout_ms: hil.startup_timeout_ms,
@@ -140,6 +141,7 @@ pub fn run_plant(
     let mut summary = SummaryAccumulator::<JOINTS>::new();
     let status_every = (hil.status_interval_s / period_s).round() as u64;
     let mut k = 0u64;
+    let loop_started = monotonic_ns();
     let interrupted_check: &dyn Fn() -> bool = &timing::stop_requested;
     while k <= steps && !counters.interrupted {
         if !lockstep {
@@ -163,7 +165,7 @@ pub fn run_plant(
                     tau: if faulted {
                         JointVector::zeros()
                     } else {
-                        last_torque
+                        setup.plant.sanitized_preview(&last_torque)
                     },
                     desired: setup.controller.desired(t_skipped),
                 };
@@ -276,7 +278,7 @@ pub fn run_plant(
             tau: if faulted {
                 JointVector::zeros()
             } else {
-                applied
+                setup.plant.sanitized_preview(&applied)
             },
             desired: setup.controller.desired(t),
         };
@@ -326,9 +328,10 @@ pub fn run_plant(
             base_flags | plant_flags::STOPPING,
         ));
     }
-    let recording = recorder.finish().map_err(io(&csv))?;
+    let loop_wall_time_s = (monotonic_ns() - loop_started) as f64 / 1e9;
+    let recording = recorder.finish();
     let plant_summary = summary.finish(setup.plant.faults(), setup.plant.friction_work());
-    let report = HilReport::new(
+    let mut report = HilReport::new(
         &setup.name,
         &options.prefix,
         hil,
@@ -338,7 +341,12 @@ pub fn run_plant(
         plant_summary,
         recording,
         rt,
+        loop_wall_time_s,
     );
-    report.write(&options.out_dir, &latency)?;
+    if let Err(e) = report.write(&options.out_dir, &latency) {
+        // A full disk must not hide the report: it is still printed, and the run fails.
+        report.output_error = Some(e.to_string());
+        report.passed = false;
+    }
     Ok(report)
 }

@@ -2,7 +2,6 @@
 
 use std::path::Path;
 
-use plotters::prelude::*;
 use serde::Serialize;
 
 use super::plant_loop::TickCounters;
@@ -60,7 +59,7 @@ pub struct LatencySummary {
 impl LatencySummary {
     fn of(h: &LatencyHistogram) -> Self {
         LatencySummary {
-            name: h.name.to_string(),
+            name: h.name.clone(),
             count: h.count(),
             p50_us: h.percentile_us(50.0),
             p90_us: h.percentile_us(90.0),
@@ -100,10 +99,17 @@ pub struct HilReport {
     pub recording_path: String,
     pub rows_written: u64,
     pub rows_dropped: u64,
+    /// Why the recording is incomplete (disk full, I/O error), if it is.
+    pub recording_error: Option<String>,
     pub latency: Vec<LatencySummary>,
     pub plant: RunSummary,
     pub rt_applied: Vec<String>,
     pub rt_warnings: Vec<String>,
+    /// Wall time of the loop (first tick to last), s, and simulated seconds per wall second.
+    pub loop_wall_time_s: f64,
+    pub real_time_factor: f64,
+    /// Report files that could not be written (disk full...), if any.
+    pub output_error: Option<String>,
 }
 
 impl HilReport {
@@ -118,6 +124,7 @@ impl HilReport {
         plant: RunSummary,
         recording: RecordingSummary,
         rt: RtGuard,
+        loop_wall_time_s: f64,
     ) -> Self {
         let compliance = if c.ticks > 0 {
             100.0 * c.answered as f64 / c.ticks as f64
@@ -135,7 +142,9 @@ impl HilReport {
             missed: c.missed,
             compliance_percent: compliance,
             required_compliance_percent: hil.required_compliance_percent,
-            passed: compliance >= hil.required_compliance_percent && !c.interrupted,
+            passed: compliance >= hil.required_compliance_percent
+                && !c.interrupted
+                && recording.error.is_none(),
             stale_torques: c.stale_torques,
             invalid_torques: c.invalid_torques,
             overrun_ticks: c.overrun_ticks,
@@ -147,6 +156,7 @@ impl HilReport {
             recording_path: recording.path.display().to_string(),
             rows_written: recording.rows_written,
             rows_dropped: recording.rows_dropped,
+            recording_error: recording.error.clone(),
             latency: latency
                 .all()
                 .iter()
@@ -155,6 +165,9 @@ impl HilReport {
             plant,
             rt_applied: rt.applied.clone(),
             rt_warnings: rt.warnings.clone(),
+            loop_wall_time_s,
+            real_time_factor: c.ticks as f64 * period_s / loop_wall_time_s.max(1e-9),
+            output_error: None,
         }
     }
 
@@ -211,6 +224,21 @@ impl HilReport {
                 ""
             }
         ));
+        if let Some(e) = &self.recording_error {
+            lines.push(format!(
+                "recording FAILED: {e}; the CSV holds the first {} rows, {} were not recorded",
+                self.rows_written, self.rows_dropped
+            ));
+        }
+        lines.push(format!(
+            "loop: {:.3} s wall for {:.3} s simulated ({:.1}x real time)",
+            self.loop_wall_time_s,
+            self.ticks as f64 * self.period_s,
+            self.real_time_factor
+        ));
+        if let Some(e) = &self.output_error {
+            lines.push(format!("report files FAILED: {e}"));
+        }
         if !self.rt_warnings.is_empty() {
             lines.push(format!(
                 "RT settings not applied: {}",
@@ -234,80 +262,11 @@ impl HilReport {
             std::fs::write(&path, h.to_hgrm()).map_err(|e| io(&path, e))?;
         }
         let png = dir.join("latency.png");
-        plot_latency(&png, latency).map_err(|e| HilError::Io {
-            path: png.clone(),
-            source: std::io::Error::other(e),
-        })
-    }
-}
-
-/// Percentile-distribution plot (x: 1/(1-p) on a log axis, as HdrHistogram's plotter).
-fn plot_latency(path: &Path, latency: &LatencySet) -> Result<(), String> {
-    crate::sim::plots::register_font();
-    let err = |e: &dyn std::fmt::Display| format!("{e}");
-    let root = BitMapBackend::new(path, (1200, 700)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(&e))?;
-    let series: Vec<(&str, Vec<(f64, f64)>)> = latency
-        .all()
-        .iter()
-        .filter(|h| h.count() > 0)
-        .map(|h| {
-            let points = h
-                .histogram
-                .iter_quantiles(4)
-                .filter(|v| v.quantile_iterated_to() < 1.0)
-                .map(|v| {
-                    (
-                        1.0 / (1.0 - v.quantile_iterated_to()),
-                        (v.value_iterated_to() as f64 / 1e3).max(0.01),
-                    )
-                })
-                .collect();
-            (h.name, points)
-        })
-        .collect();
-    let y_max = series
-        .iter()
-        .flat_map(|(_, p)| p.iter().map(|x| x.1))
-        .fold(1.0_f64, f64::max)
-        * 1.5;
-    let mut chart = ChartBuilder::on(&root)
-        .caption("HIL latency distribution", ("sans-serif", 26))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(70)
-        .build_cartesian_2d(
-            (1.0_f64..1e5_f64).log_scale(),
-            (0.01_f64..y_max).log_scale(),
+        crate::timing::plot_percentiles(&png, "HIL latency distribution", &latency.all()).map_err(
+            |e| HilError::Io {
+                path: png.clone(),
+                source: std::io::Error::other(e),
+            },
         )
-        .map_err(|e| err(&e))?;
-    chart
-        .configure_mesh()
-        .x_desc("percentile (x = 1/(1-p): 10 = p90, 100 = p99, 1000 = p99.9)")
-        .y_desc("latency [us]")
-        .draw()
-        .map_err(|e| err(&e))?;
-    let colors = [
-        RGBColor(31, 119, 180),
-        RGBColor(214, 39, 40),
-        RGBColor(44, 160, 44),
-        RGBColor(148, 103, 189),
-    ];
-    for ((name, points), color) in series.into_iter().zip(colors) {
-        chart
-            .draw_series(LineSeries::new(points, color.stroke_width(2)))
-            .map_err(|e| err(&e))?
-            .label(name)
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| err(&e))?;
-    root.present().map_err(|e| err(&e))
 }

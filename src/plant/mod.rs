@@ -184,6 +184,20 @@ impl<const N: usize> Plant<N> {
         self.sense();
     }
 
+    /// The command [`Plant::step`] would apply for `command` now (sanitised per the
+    /// options), without counting anything: what a recording should show.
+    pub fn sanitized_preview(&self, command: &JointVector<N>) -> JointVector<N> {
+        let mut last_valid = self.last_valid_command;
+        let mut scratch = FaultCounters::default();
+        actuation::sanitize_command(
+            &self.options,
+            command,
+            &mut last_valid,
+            &mut scratch,
+            self.state.t,
+        )
+    }
+
     /// Advances one period applying `command` (zero-order hold).
     pub fn step(&mut self, command: &JointVector<N>) {
         let sanitized = actuation::sanitize_command(

@@ -30,14 +30,16 @@ pub struct TickRecord<const N: usize> {
 pub struct RecordingSummary {
     pub path: PathBuf,
     pub rows_written: u64,
-    /// Rows the loop could not hand over (channel full).
+    /// Rows not recorded: the channel was full, or writing had failed.
     pub rows_dropped: u64,
+    /// Why writing stopped early (disk full, I/O error), if it did.
+    pub error: Option<String>,
 }
 
 /// Handle of a running recorder.
 pub struct Recorder<const N: usize> {
     sender: Option<Sender<TickRecord<N>>>,
-    handle: Option<JoinHandle<std::io::Result<u64>>>,
+    handle: Option<JoinHandle<(u64, Option<std::io::Error>)>>,
     path: PathBuf,
     dropped: u64,
 }
@@ -71,11 +73,20 @@ impl<const N: usize> Recorder<N> {
                         ",{},{},{}",
                         tick.round_trip_us, tick.missed as u8, tick.faulted as u8
                     );
-                    writeln!(out, "{line}")?;
+                    if let Err(e) = writeln!(out, "{line}") {
+                        // Stop here: the loop sees a closed channel and counts every later row.
+                        return (written, Some(e));
+                    }
                     written += 1;
                 }
-                out.into_inner().map_err(|e| e.into_error())?.sync_all()?;
-                Ok(written)
+                match out
+                    .into_inner()
+                    .map_err(|e| e.into_error())
+                    .and_then(|f| f.sync_all())
+                {
+                    Ok(()) => (written, None),
+                    Err(e) => (written, Some(e)),
+                }
             })?;
         Ok(Recorder {
             sender: Some(sender),
@@ -103,18 +114,20 @@ impl<const N: usize> Recorder<N> {
         self.dropped
     }
 
-    /// Closes the channel, waits for the writer to flush and sync, and reports.
-    pub fn finish(mut self) -> std::io::Result<RecordingSummary> {
+    /// Closes the channel, waits for the writer to flush and sync, and reports (an I/O
+    /// failure is part of the summary; rows buffered but not written count as dropped).
+    pub fn finish(mut self) -> RecordingSummary {
         drop(self.sender.take());
-        let written = match self.handle.take().map(|h| h.join()) {
-            Some(Ok(result)) => result?,
-            Some(Err(_)) => return Err(std::io::Error::other("recorder thread panicked")),
-            None => 0,
+        let (written, error) = match self.handle.take().map(|h| h.join()) {
+            Some(Ok(result)) => result,
+            Some(Err(_)) => (0, Some(std::io::Error::other("recorder thread panicked"))),
+            None => (0, None),
         };
-        Ok(RecordingSummary {
+        RecordingSummary {
             path: self.path.clone(),
             rows_written: written,
             rows_dropped: self.dropped,
-        })
+            error: error.map(|e| format!("{}: {e}", self.path.display())),
+        }
     }
 }

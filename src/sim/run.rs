@@ -53,7 +53,11 @@ pub fn simulate<const N: usize>(
             t,
             q: state.q,
             qd: state.qd,
-            tau: applied,
+            tau: if settings.continuous {
+                applied
+            } else {
+                plant.sanitized_preview(&applied)
+            },
             desired: controller.desired(t),
         });
         if k == steps {

@@ -11,14 +11,14 @@ pub const REPORTED_PERCENTILES: [f64; 5] = [50.0, 90.0, 99.0, 99.9, 99.99];
 /// A fixed-range histogram of durations in ns (1 ns to 10 s): recording never allocates.
 #[derive(Clone, Debug)]
 pub struct LatencyHistogram {
-    pub name: &'static str,
+    pub name: String,
     pub histogram: Histogram<u64>,
 }
 
 impl LatencyHistogram {
-    pub fn new(name: &'static str) -> Self {
+    pub fn new(name: impl Into<String>) -> Self {
         LatencyHistogram {
-            name,
+            name: name.into(),
             histogram: Histogram::new_with_bounds(1, 10_000_000_000, 3)
                 .expect("valid histogram bounds"),
         }

@@ -11,8 +11,6 @@ mod liveness;
 pub use domain::{domain_config, remove_domain, DEFAULT_DOMAIN};
 pub use liveness::{cleanup_dead_nodes, peer_state, PeerState};
 
-use std::time::Duration;
-
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
@@ -164,10 +162,20 @@ fn port_error(service: &str, e: impl std::fmt::Debug) -> TransportSetupError {
     }
 }
 
+/// The listener's socket, for `ppoll`: iceoryx2's `Listener::timed_wait` uses SO_RCVTIMEO,
+/// whose resolution here is the kernel tick (a 300 µs wait took 8 ms), so deadlines are kept
+/// with `ppoll` (hrtimer, µs resolution) and the events drained with `try_wait`.
+fn listener_fd(listener: &Listener<ipc::Service>) -> i32 {
+    use iceoryx2::prelude::FileDescriptorBased;
+    // SAFETY: the descriptor lives as long as the listener, which its endpoint owns.
+    unsafe { listener.file_descriptor().native_handle() }
+}
+
 /// Waits on `listener` (or spins) until `done()` or the absolute time `deadline_ns`; returns
-/// whether a peer-dead event arrived.
+/// whether `done()` held and whether a peer-dead event arrived.
 fn wait_until<F: FnMut() -> bool>(
     listener: &Listener<ipc::Service>,
+    fd: i32,
     deadline_ns: u64,
     busy_poll: bool,
     mut done: F,
@@ -185,15 +193,25 @@ fn wait_until<F: FnMut() -> bool>(
             std::hint::spin_loop();
             continue;
         }
-        let remaining = Duration::from_nanos(deadline_ns - now);
-        let _ = listener.timed_wait(
-            |activation| {
+        let remaining = deadline_ns - now;
+        let timeout = libc::timespec {
+            tv_sec: (remaining / 1_000_000_000) as libc::time_t,
+            tv_nsec: (remaining % 1_000_000_000) as libc::c_long,
+        };
+        let mut poll = libc::pollfd {
+            fd,
+            events: libc::POLLIN,
+            revents: 0,
+        };
+        // SAFETY: one valid pollfd and timespec; no signal mask change.
+        let ready = unsafe { libc::ppoll(&mut poll, 1, &timeout, std::ptr::null()) };
+        if ready > 0 {
+            let _ = listener.try_wait(|activation| {
                 if activation.id.as_value() == wire::EVENT_PEER_DEAD {
                     peer_dead = true;
                 }
-            },
-            remaining,
-        );
+            });
+        }
     }
 }
 
@@ -204,6 +222,7 @@ pub struct PlantEndpoint {
     state_notifier: Notifier<ipc::Service>,
     torque_subscriber: Subscriber<ipc::Service, TorqueSample, ()>,
     torque_listener: Listener<ipc::Service>,
+    torque_listener_fd: i32,
     prefix: String,
 }
 
@@ -258,6 +277,7 @@ impl PlantEndpoint {
             state_publisher,
             state_notifier,
             torque_subscriber,
+            torque_listener_fd: listener_fd(&torque_listener),
             torque_listener,
             prefix: prefix.to_string(),
         })
@@ -289,19 +309,25 @@ impl PlantEndpoint {
     pub fn wait_torque(&self, seq: u64, deadline_ns: u64, busy_poll: bool) -> TorqueWait {
         let mut result = TorqueWait::default();
         let subscriber = &self.torque_subscriber;
-        let (_, peer_dead) = wait_until(&self.torque_listener, deadline_ns, busy_poll, || {
-            while let Ok(Some(sample)) = subscriber.receive() {
-                let t = *sample;
-                if t.abi_version != ABI_VERSION || t.seq > seq {
-                    result.invalid += 1;
-                } else if t.seq < seq {
-                    result.stale += 1;
-                } else {
-                    result.torque = Some((t, monotonic_ns()));
+        let (_, peer_dead) = wait_until(
+            &self.torque_listener,
+            self.torque_listener_fd,
+            deadline_ns,
+            busy_poll,
+            || {
+                while let Ok(Some(sample)) = subscriber.receive() {
+                    let t = *sample;
+                    if t.abi_version != ABI_VERSION || t.seq > seq {
+                        result.invalid += 1;
+                    } else if t.seq < seq {
+                        result.stale += 1;
+                    } else {
+                        result.torque = Some((t, monotonic_ns()));
+                    }
                 }
-            }
-            result.torque.is_some()
-        });
+                result.torque.is_some()
+            },
+        );
         result.peer_dead = peer_dead;
         result
     }
@@ -317,6 +343,7 @@ pub struct ControllerEndpoint {
     node: Node<ipc::Service>,
     state_subscriber: Subscriber<ipc::Service, StateSample, ()>,
     state_listener: Listener<ipc::Service>,
+    state_listener_fd: i32,
     torque_publisher: Publisher<ipc::Service, TorqueSample, ()>,
     torque_notifier: Notifier<ipc::Service>,
     prefix: String,
@@ -358,6 +385,7 @@ impl ControllerEndpoint {
         Ok(ControllerEndpoint {
             node,
             state_subscriber,
+            state_listener_fd: listener_fd(&state_listener),
             state_listener,
             torque_publisher,
             torque_notifier,
@@ -383,27 +411,35 @@ impl ControllerEndpoint {
         let mut newest: Option<StateSample> = None;
         let mut handshake: Option<u64> = None;
         let subscriber = &self.state_subscriber;
-        let (_, peer_dead) = wait_until(&self.state_listener, deadline_ns, busy_poll, || {
-            while let Ok(Some(sample)) = subscriber.receive() {
-                let s = *sample;
-                if s.flags & wire::plant_flags::HANDSHAKE != 0 {
-                    handshake = Some(s.seq);
-                } else if after.is_none_or(|a| s.seq > a) && newest.is_none_or(|n| s.seq > n.seq) {
-                    newest = Some(s);
+        let (_, peer_dead) = wait_until(
+            &self.state_listener,
+            self.state_listener_fd,
+            deadline_ns,
+            busy_poll,
+            || {
+                while let Ok(Some(sample)) = subscriber.receive() {
+                    let s = *sample;
+                    if s.flags & wire::plant_flags::HANDSHAKE != 0 {
+                        handshake = Some(s.seq);
+                    } else if after.is_none_or(|a| s.seq > a)
+                        && newest.is_none_or(|n| s.seq > n.seq)
+                    {
+                        newest = Some(s);
+                    }
                 }
-            }
-            if let Some(seq) = handshake.take() {
-                let _ = self.publish_torque(TorqueSample {
-                    abi_version: ABI_VERSION,
-                    flags: 0,
-                    seq,
-                    publish_time_ns: 0,
-                    compute_time_ns: 0,
-                    tau: [0.0; wire::JOINTS],
-                });
-            }
-            newest.is_some()
-        });
+                if let Some(seq) = handshake.take() {
+                    let _ = self.publish_torque(TorqueSample {
+                        abi_version: ABI_VERSION,
+                        flags: 0,
+                        seq,
+                        publish_time_ns: 0,
+                        compute_time_ns: 0,
+                        tau: [0.0; wire::JOINTS],
+                    });
+                }
+                newest.is_some()
+            },
+        );
         (newest, peer_dead)
     }
 

@@ -1,6 +1,8 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
+pub mod hil_process;
+
 use std::path::PathBuf;
 
 use armhil::config;

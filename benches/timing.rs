@@ -1,0 +1,785 @@
+//! Timing benchmarks on the machine's two cores (a harness, not criterion: it needs two
+//! processes and absolute clocks). Nothing here asserts a time.
+//!
+//! `cargo bench --bench timing` (about 5 min; `-- --quick` for about 1 min) writes
+//! `target/bench-report/timing.md` with the tables, .hgrm files and PNG plots:
+//! - transport: state/torque round trip between two processes, flat out and paced at 1 kHz,
+//!   armhil over iceoryx2 (event wake-ups, busy-poll), UDP on 127.0.0.1, a Unix datagram
+//!   socket, and the floors (pipe ping-pong, shared-memory spin); cores 0/1 and same core;
+//! - loop jitter: wake-up lateness at 1 kHz, plain sleep and sleep-then-spin, SCHED_OTHER and
+//!   SCHED_FIFO, beside a cyclictest-style baseline (same interval, same core, same run);
+//! - end to end: 60 s realtime `armhil run` idle and with a CPU hog on core 1;
+//! - lockstep throughput.
+//!
+//! Internal: the same binary re-runs itself as the echo side (`--role pong ...`).
+
+use std::io::{Read, Write};
+use std::net::UdpSocket;
+use std::os::unix::net::UnixDatagram;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::{Duration, Instant};
+
+use armhil::timing::{self, monotonic_ns, LatencyHistogram, RtOptions, TickWait};
+use armhil::transport::{ControllerEndpoint, PlantEndpoint};
+use armhil::wire::{plant_flags, StateSample, TorqueSample, ABI_VERSION};
+
+const STATE_BYTES: usize = 128;
+const TORQUE_BYTES: usize = 80;
+const STOP: u8 = 0xFF;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Transport {
+    Iceoryx2Events,
+    Iceoryx2BusyPoll,
+    Udp,
+    UnixDatagram,
+    Pipe,
+    ShmSpin,
+}
+
+impl Transport {
+    const ALL: [Transport; 6] = [
+        Transport::Iceoryx2Events,
+        Transport::Iceoryx2BusyPoll,
+        Transport::Udp,
+        Transport::UnixDatagram,
+        Transport::Pipe,
+        Transport::ShmSpin,
+    ];
+
+    fn name(self) -> &'static str {
+        match self {
+            Transport::Iceoryx2Events => "armhil iceoryx2 events",
+            Transport::Iceoryx2BusyPoll => "armhil iceoryx2 busy-poll",
+            Transport::Udp => "UDP 127.0.0.1",
+            Transport::UnixDatagram => "Unix datagram",
+            Transport::Pipe => "pipe ping-pong (floor, blocking)",
+            Transport::ShmSpin => "shared-memory spin (floor, polling)",
+        }
+    }
+
+    fn tag(self) -> &'static str {
+        match self {
+            Transport::Iceoryx2Events => "iox2-events",
+            Transport::Iceoryx2BusyPoll => "iox2-busy",
+            Transport::Udp => "udp",
+            Transport::UnixDatagram => "unix",
+            Transport::Pipe => "pipe",
+            Transport::ShmSpin => "shm",
+        }
+    }
+
+    fn from_tag(tag: &str) -> Transport {
+        *Transport::ALL
+            .iter()
+            .find(|t| t.tag() == tag)
+            .expect("known transport")
+    }
+
+    fn spins(self) -> bool {
+        matches!(self, Transport::Iceoryx2BusyPoll | Transport::ShmSpin)
+    }
+}
+
+fn pin(cpu: usize) {
+    let _ = timing::apply_rt(&RtOptions {
+        cpu: Some(cpu),
+        ..Default::default()
+    });
+}
+
+/// Both sides of one exchange, behind a common shape: `ping` sends a state and waits for the
+/// answer; `pong` answers until it receives the stop message.
+trait Side {
+    fn ping(&mut self, seq: u64);
+    fn stop(&mut self);
+    fn pong(&mut self) -> bool;
+}
+
+struct Iox2Ping(PlantEndpoint, bool);
+struct Iox2Pong(ControllerEndpoint, bool, Option<u64>);
+
+impl Side for Iox2Ping {
+    fn ping(&mut self, seq: u64) {
+        let s = StateSample {
+            abi_version: ABI_VERSION,
+            flags: plant_flags::RUNNING,
+            seq,
+            sim_time_s: 0.0,
+            publish_time_ns: 0,
+            q: [0.0; 6],
+            qd: [0.0; 6],
+        };
+        let published = self.0.publish_state(s).unwrap();
+        let w = self.0.wait_torque(seq, published + 1_000_000_000, self.1);
+        assert!(w.torque.is_some(), "no answer in 1 s");
+    }
+    fn stop(&mut self) {
+        let s = StateSample {
+            abi_version: ABI_VERSION,
+            flags: plant_flags::STOPPING,
+            seq: u64::MAX,
+            sim_time_s: 0.0,
+            publish_time_ns: 0,
+            q: [0.0; 6],
+            qd: [0.0; 6],
+        };
+        let _ = self.0.publish_state(s);
+    }
+    fn pong(&mut self) -> bool {
+        unreachable!()
+    }
+}
+
+impl Side for Iox2Pong {
+    fn ping(&mut self, _: u64) {
+        unreachable!()
+    }
+    fn stop(&mut self) {}
+    fn pong(&mut self) -> bool {
+        let (s, _) = self
+            .0
+            .wait_state(self.2, monotonic_ns() + 10_000_000_000, self.1);
+        let Some(s) = s else { return false };
+        if s.flags & plant_flags::STOPPING != 0 {
+            return false;
+        }
+        self.2 = Some(s.seq);
+        let t = TorqueSample {
+            abi_version: ABI_VERSION,
+            flags: 0,
+            seq: s.seq,
+            publish_time_ns: 0,
+            compute_time_ns: 0,
+            tau: [0.0; 6],
+        };
+        self.0.publish_torque(t).unwrap();
+        true
+    }
+}
+
+struct Udp(UdpSocket, std::net::SocketAddr);
+struct Unix(UnixDatagram, PathBuf);
+struct Pipe(std::fs::File, std::fs::File);
+struct Shm(*mut u8);
+
+fn message(seq: u64, len: usize) -> [u8; STATE_BYTES] {
+    let mut buf = [0u8; STATE_BYTES];
+    buf[..8].copy_from_slice(&seq.to_le_bytes());
+    buf[len - 1] = 1;
+    buf
+}
+
+impl Side for Udp {
+    fn ping(&mut self, seq: u64) {
+        self.0.send_to(&message(seq, STATE_BYTES), self.1).unwrap();
+        let mut buf = [0u8; STATE_BYTES];
+        self.0.recv(&mut buf).unwrap();
+    }
+    fn stop(&mut self) {
+        let _ = self.0.send_to(&[STOP; STATE_BYTES], self.1);
+    }
+    fn pong(&mut self) -> bool {
+        let mut buf = [0u8; STATE_BYTES];
+        let (n, from) = self.0.recv_from(&mut buf).unwrap();
+        if n > 0 && buf.iter().all(|b| *b == STOP) {
+            return false;
+        }
+        self.0.send_to(&buf[..TORQUE_BYTES], from).unwrap();
+        true
+    }
+}
+
+impl Side for Unix {
+    fn ping(&mut self, seq: u64) {
+        self.0.send_to(&message(seq, STATE_BYTES), &self.1).unwrap();
+        let mut buf = [0u8; STATE_BYTES];
+        self.0.recv(&mut buf).unwrap();
+    }
+    fn stop(&mut self) {
+        let _ = self.0.send_to(&[STOP; STATE_BYTES], &self.1);
+    }
+    fn pong(&mut self) -> bool {
+        let mut buf = [0u8; STATE_BYTES];
+        let n = self.0.recv(&mut buf).unwrap();
+        if n > 0 && buf.iter().all(|b| *b == STOP) {
+            return false;
+        }
+        self.0.send_to(&buf[..TORQUE_BYTES], &self.1).unwrap();
+        true
+    }
+}
+
+impl Side for Pipe {
+    fn ping(&mut self, seq: u64) {
+        self.0.write_all(&message(seq, STATE_BYTES)).unwrap();
+        let mut buf = [0u8; TORQUE_BYTES];
+        self.1.read_exact(&mut buf).unwrap();
+    }
+    fn stop(&mut self) {
+        let _ = self.0.write_all(&[STOP; STATE_BYTES]);
+    }
+    fn pong(&mut self) -> bool {
+        let mut buf = [0u8; STATE_BYTES];
+        if self.1.read_exact(&mut buf).is_err() || buf.iter().all(|b| *b == STOP) {
+            return false;
+        }
+        self.0.write_all(&buf[..TORQUE_BYTES]).unwrap();
+        true
+    }
+}
+
+impl Shm {
+    fn counters(&self) -> (&AtomicU64, &AtomicU64) {
+        // SAFETY: the mapping is 4096 bytes, 64-byte aligned offsets, shared by both sides.
+        unsafe {
+            (
+                &*(self.0 as *const AtomicU64),
+                &*(self.0.add(64) as *const AtomicU64),
+            )
+        }
+    }
+}
+
+impl Side for Shm {
+    fn ping(&mut self, seq: u64) {
+        let (ping, pong) = self.counters();
+        ping.store(seq + 1, Ordering::Release);
+        while pong.load(Ordering::Acquire) != seq + 1 {
+            std::hint::spin_loop();
+        }
+    }
+    fn stop(&mut self) {
+        self.counters().0.store(u64::MAX, Ordering::Release);
+    }
+    fn pong(&mut self) -> bool {
+        let (ping, pong) = self.counters();
+        let last = pong.load(Ordering::Acquire);
+        loop {
+            let v = ping.load(Ordering::Acquire);
+            if v == u64::MAX {
+                return false;
+            }
+            if v != last {
+                pong.store(v, Ordering::Release);
+                return true;
+            }
+            std::hint::spin_loop();
+        }
+    }
+}
+
+fn shm_map(path: &Path) -> *mut u8 {
+    let file = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .create(true)
+        .truncate(false)
+        .open(path)
+        .unwrap();
+    file.set_len(4096).unwrap();
+    use std::os::fd::AsRawFd;
+    // SAFETY: a fresh shared mapping of a 4096-byte file.
+    let p = unsafe {
+        libc::mmap(
+            std::ptr::null_mut(),
+            4096,
+            libc::PROT_READ | libc::PROT_WRITE,
+            libc::MAP_SHARED,
+            file.as_raw_fd(),
+            0,
+        )
+    };
+    assert!(p != libc::MAP_FAILED);
+    p as *mut u8
+}
+
+/// Where one transport row's rendezvous files live.
+fn rendezvous(tag: &str) -> PathBuf {
+    std::env::temp_dir().join(format!("armhil-bench-{}-{tag}", std::process::id()))
+}
+
+const DOMAIN: &str = "armhilbench_";
+
+fn pong_main(transport: Transport, dir: &Path, cpu: usize) {
+    pin(cpu);
+    let mut side: Box<dyn Side> = match transport {
+        Transport::Iceoryx2Events | Transport::Iceoryx2BusyPoll => {
+            let prefix = dir.file_name().unwrap().to_string_lossy().replace('.', "_");
+            Box::new(Iox2Pong(
+                ControllerEndpoint::open(DOMAIN, &prefix).unwrap(),
+                transport.spins(),
+                None,
+            ))
+        }
+        Transport::Udp => {
+            let port: u16 = std::fs::read_to_string(dir.join("port"))
+                .unwrap()
+                .trim()
+                .parse()
+                .unwrap();
+            let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
+            let peer = std::net::SocketAddr::from(([127, 0, 0, 1], port));
+            sock.send_to(b"hello", peer).unwrap();
+            Box::new(Udp(sock, peer))
+        }
+        Transport::UnixDatagram => {
+            let sock = UnixDatagram::bind(dir.join("pong.sock")).unwrap();
+            sock.send_to(b"hello", dir.join("ping.sock")).unwrap();
+            Box::new(Unix(sock, dir.join("ping.sock")))
+        }
+        Transport::Pipe => {
+            // Same order as the ping side (a, then b), or the two opens deadlock.
+            let from_ping = std::fs::File::open(dir.join("a")).unwrap();
+            let to_ping = std::fs::OpenOptions::new()
+                .write(true)
+                .open(dir.join("b"))
+                .unwrap();
+            Box::new(Pipe(to_ping, from_ping))
+        }
+        Transport::ShmSpin => Box::new(Shm(shm_map(&dir.join("shm")))),
+    };
+    while side.pong() {}
+}
+
+fn spawn_pong(transport: Transport, dir: &Path, cpu: usize) -> Child {
+    Command::new(std::env::current_exe().unwrap())
+        .args(["--role", "pong", "--transport", transport.tag(), "--dir"])
+        .arg(dir)
+        .args(["--cpu", &cpu.to_string()])
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap()
+}
+
+/// One transport row: round trips flat out or paced at 1 kHz, ping on core 0.
+fn transport_row(
+    transport: Transport,
+    pong_cpu: usize,
+    paced: bool,
+    samples: usize,
+) -> LatencyHistogram {
+    let dir = rendezvous(&format!("{}-{}-{}", transport.tag(), pong_cpu, paced as u8));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    pin(0);
+    let (mut side, child): (Box<dyn Side>, Child) = match transport {
+        Transport::Iceoryx2Events | Transport::Iceoryx2BusyPoll => {
+            let prefix = dir.file_name().unwrap().to_string_lossy().replace('.', "_");
+            let ping = PlantEndpoint::open(DOMAIN, &prefix).unwrap();
+            let child = spawn_pong(transport, &dir, pong_cpu);
+            let mut side = Iox2Ping(ping, transport.spins());
+            // Wait until the subscriber is there: answers come back.
+            std::thread::sleep(Duration::from_millis(300));
+            side.ping(0);
+            (Box::new(side), child)
+        }
+        Transport::Udp => {
+            let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
+            std::fs::write(
+                dir.join("port"),
+                sock.local_addr().unwrap().port().to_string(),
+            )
+            .unwrap();
+            let child = spawn_pong(transport, &dir, pong_cpu);
+            let mut buf = [0u8; 16];
+            let (_, peer) = sock.recv_from(&mut buf).unwrap();
+            (Box::new(Udp(sock, peer)), child)
+        }
+        Transport::UnixDatagram => {
+            let sock = UnixDatagram::bind(dir.join("ping.sock")).unwrap();
+            let child = spawn_pong(transport, &dir, pong_cpu);
+            let mut buf = [0u8; 16];
+            sock.recv(&mut buf).unwrap();
+            (Box::new(Unix(sock, dir.join("pong.sock"))), child)
+        }
+        Transport::Pipe => {
+            for f in ["a", "b"] {
+                let c = std::ffi::CString::new(dir.join(f).to_string_lossy().as_bytes()).unwrap();
+                // SAFETY: creating a FIFO at a path we own.
+                unsafe { libc::mkfifo(c.as_ptr(), 0o600) };
+            }
+            let child = spawn_pong(transport, &dir, pong_cpu);
+            let to_pong = std::fs::OpenOptions::new()
+                .write(true)
+                .open(dir.join("a"))
+                .unwrap();
+            let from_pong = std::fs::File::open(dir.join("b")).unwrap();
+            (Box::new(Pipe(to_pong, from_pong)), child)
+        }
+        Transport::ShmSpin => {
+            let p = shm_map(&dir.join("shm"));
+            let child = spawn_pong(transport, &dir, pong_cpu);
+            (Box::new(Shm(p)), child)
+        }
+    };
+    let mut h = LatencyHistogram::new(format!(
+        "{} {} {}",
+        transport.name(),
+        if paced { "1 kHz" } else { "flat out" },
+        if pong_cpu == 0 {
+            "same core"
+        } else {
+            "cores 0/1"
+        }
+    ));
+    for seq in 1..=50u64 {
+        side.ping(seq); // warm-up
+    }
+    let start = monotonic_ns() + 1_000_000;
+    for k in 0..samples as u64 {
+        if paced {
+            timing::sleep_until_ns(start + k * 1_000_000, &|| false);
+        }
+        let t0 = monotonic_ns();
+        side.ping(100 + k);
+        h.record_ns(monotonic_ns() - t0);
+    }
+    side.stop();
+    let mut child = child;
+    let _ = child.wait();
+    drop(side);
+    let _ = std::fs::remove_dir_all(&dir);
+    h
+}
+
+/// Wake-up lateness at 1 kHz on core 0.
+fn jitter_row(
+    name: &str,
+    wait: TickWait,
+    fifo: bool,
+    phase_ns: u64,
+    samples: usize,
+) -> LatencyHistogram {
+    let _guard = timing::apply_rt(&RtOptions {
+        cpu: Some(0),
+        fifo_priority: fifo.then_some(80),
+        lock_memory: true,
+        cpu_dma_latency_zero: true,
+    });
+    let mut h = LatencyHistogram::new(name);
+    let start = (monotonic_ns() / 1_000_000 + 5) * 1_000_000 + phase_ns;
+    for k in 0..samples as u64 {
+        let deadline = start + k * 1_000_000;
+        let woke = timing::wait_until(deadline, wait, &|| false);
+        h.record_ns(woke.saturating_sub(deadline));
+    }
+    // Back to SCHED_OTHER for the next rows.
+    let param = libc::sched_param { sched_priority: 0 };
+    // SAFETY: plain syscall.
+    unsafe { libc::sched_setscheduler(0, libc::SCHED_OTHER, &param) };
+    h
+}
+
+fn row(h: &LatencyHistogram, floor: Option<&LatencyHistogram>) -> String {
+    let ps = [50.0, 90.0, 99.0, 99.9];
+    let mut cells: Vec<String> = ps
+        .iter()
+        .map(|p| format!("{:.1}", h.percentile_us(*p)))
+        .collect();
+    cells.push(format!("{:.1}", h.max_us()));
+    let ratio = floor.map_or(String::from(""), |f| {
+        format!(
+            "{:.2} / {:.2}",
+            h.percentile_us(50.0) / f.percentile_us(50.0),
+            h.percentile_us(99.0) / f.percentile_us(99.0)
+        )
+    });
+    format!(
+        "| {} | {} | {} | {ratio} |",
+        h.name,
+        h.count(),
+        cells.join(" | ")
+    )
+}
+
+fn table(title: &str, rows: &[String], ratio_header: &str) -> String {
+    format!(
+        "### {title}\n\n| row | n | p50 µs | p90 µs | p99 µs | p99.9 µs | max µs | {ratio_header} |\n|---|---:|---:|---:|---:|---:|---:|---:|\n{}\n",
+        rows.join("\n")
+    )
+}
+
+fn write_hgrm(dir: &Path, h: &LatencyHistogram) {
+    let name: String = h
+        .name
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect();
+    std::fs::write(dir.join(format!("{name}.hgrm")), h.to_hgrm()).unwrap();
+}
+
+fn armhil_bin(name: &str) -> PathBuf {
+    std::env::current_exe()
+        .unwrap()
+        .parent()
+        .unwrap()
+        .parent()
+        .unwrap()
+        .join(name)
+}
+
+fn e2e(out: &Path, tag: &str, seconds: f64, hog: bool) -> serde_json::Value {
+    let dir = out.join(format!("e2e-{tag}"));
+    let mut hog_child = hog.then(|| {
+        Command::new("taskset")
+            .args(["-c", "1", "sh", "-c", "while :; do :; done"])
+            .spawn()
+            .expect("taskset (util-linux) starts the CPU hog")
+    });
+    let status = Command::new(armhil_bin("armhil"))
+        .args([
+            "run",
+            "--prefix",
+            &format!("bench-{tag}"),
+            "--require",
+            "0",
+            "--duration",
+            &seconds.to_string(),
+            "--out",
+        ])
+        .arg(&dir)
+        .stdout(Stdio::null())
+        .status()
+        .expect("armhil run (cargo build --release first)");
+    if let Some(h) = hog_child.as_mut() {
+        let _ = h.kill();
+        let _ = h.wait();
+    }
+    assert!(status.code().is_some(), "armhil run died");
+    serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap()
+}
+
+/// (loop real-time factor, whole-command real-time factor incl. start-up and report files).
+fn lockstep_throughput(out: &Path, seconds: f64, extra: &[&str]) -> (f64, f64) {
+    let started = Instant::now();
+    let dir = out.join("lockstep");
+    let status = Command::new(armhil_bin("armhil"))
+        .args([
+            "run",
+            "--prefix",
+            "bench-lockstep",
+            "--mode",
+            "lockstep",
+            "--duration",
+            &seconds.to_string(),
+        ])
+        .args(extra)
+        .arg("--out")
+        .arg(&dir)
+        .stdout(Stdio::null())
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let whole = seconds / started.elapsed().as_secs_f64();
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
+    (report["real_time_factor"].as_f64().unwrap(), whole)
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let value = |flag: &str| {
+        args.iter()
+            .position(|a| a == flag)
+            .and_then(|i| args.get(i + 1))
+            .cloned()
+    };
+    if value("--role").as_deref() == Some("pong") {
+        let transport = Transport::from_tag(&value("--transport").unwrap());
+        pong_main(
+            transport,
+            Path::new(&value("--dir").unwrap()),
+            value("--cpu").unwrap().parse().unwrap(),
+        );
+        return;
+    }
+    let quick = args.iter().any(|a| a == "--quick");
+    let out = PathBuf::from(value("--out").unwrap_or_else(|| "target/bench-report".into()));
+    std::fs::create_dir_all(&out).unwrap();
+    let (flat_n, paced_n, jitter_n, e2e_s) = if quick {
+        (3000, 1000, 3000, 10.0)
+    } else {
+        (20000, 5000, 10000, 60.0)
+    };
+    let mut md = format!(
+        "# armhil timing report\n\nMachine: {} vCPU, {}; `cargo bench --bench timing{}`; ping on core 0. \
+         All rows of a table were measured in the same run; /dev/cpu_dma_latency is held at 0 by the \
+         harness during the transport rows (as armhil and cyclictest do). Payloads: 128-byte state, \
+         80-byte answer.\n\n",
+        std::thread::available_parallelism().map_or(0, |n| n.get()),
+        std::fs::read_to_string("/proc/sys/kernel/osrelease").unwrap_or_default().trim(),
+        if quick { " -- --quick" } else { "" }
+    );
+    let _dma = timing::apply_rt(&RtOptions {
+        cpu_dma_latency_zero: true,
+        ..Default::default()
+    });
+
+    // Transport.
+    for paced in [true, false] {
+        let n = if paced { paced_n } else { flat_n };
+        let mut rows = Vec::new();
+        let mut histograms = Vec::new();
+        for pong_cpu in [1usize, 0] {
+            let measured: Vec<(Transport, LatencyHistogram)> = Transport::ALL
+                .iter()
+                .map(|&t| {
+                    // Two spinning peers on one core only take turns at the scheduler's pace.
+                    let n = if pong_cpu == 0 && t.spins() {
+                        n.min(200)
+                    } else {
+                        n
+                    };
+                    eprintln!(
+                        "transport: {} paced={paced} pong core {pong_cpu}, {n} round trips",
+                        t.name()
+                    );
+                    (t, transport_row(t, pong_cpu, paced, n))
+                })
+                .collect();
+            let pipe = &measured
+                .iter()
+                .find(|(t, _)| *t == Transport::Pipe)
+                .unwrap()
+                .1;
+            let shm = &measured
+                .iter()
+                .find(|(t, _)| *t == Transport::ShmSpin)
+                .unwrap()
+                .1;
+            for (t, h) in &measured {
+                let floor = if t.spins() { shm } else { pipe };
+                rows.push(row(h, Some(floor)));
+                write_hgrm(&out, h);
+            }
+            histograms.extend(measured.into_iter().map(|(_, h)| h));
+        }
+        let label = if paced { "paced at 1 kHz" } else { "flat out" };
+        md += &table(&format!("Round trip, {label}"), &rows, "÷ floor p50 / p99");
+        let png = format!("transport-{}.png", if paced { "paced" } else { "flat" });
+        let cross: Vec<&LatencyHistogram> = histograms
+            .iter()
+            .filter(|h| h.name.ends_with("cores 0/1"))
+            .collect();
+        timing::plot_percentiles(
+            &out.join(&png),
+            &format!("Round trip, {label}, cores 0/1"),
+            &cross,
+        )
+        .unwrap();
+        md += &format!("\n![{label}]({png})\n\n");
+    }
+
+    // Loop jitter.
+    eprintln!("jitter: 5 rows x {jitter_n} ticks");
+    let baseline = jitter_row(
+        "cyclictest-style baseline (FIFO 80, ms grid, plain sleep)",
+        TickWait::Sleep,
+        true,
+        0,
+        jitter_n,
+    );
+    let half_ms = 500_000;
+    let spin = TickWait::SleepThenSpin { spin_ns: 50_000 };
+    let jitter = [
+        jitter_row(
+            "plain sleep, SCHED_OTHER",
+            TickWait::Sleep,
+            false,
+            half_ms,
+            jitter_n,
+        ),
+        jitter_row(
+            "plain sleep, SCHED_FIFO",
+            TickWait::Sleep,
+            true,
+            half_ms,
+            jitter_n,
+        ),
+        jitter_row(
+            "sleep-then-spin, SCHED_OTHER",
+            spin,
+            false,
+            half_ms,
+            jitter_n,
+        ),
+        jitter_row(
+            "sleep-then-spin, SCHED_FIFO (armhil default)",
+            spin,
+            true,
+            half_ms,
+            jitter_n,
+        ),
+    ];
+    let mut rows = vec![row(&baseline, None)];
+    rows.extend(jitter.iter().map(|h| {
+        format!(
+            "{} {:.2} |",
+            row(h, None).trim_end_matches(" |"),
+            h.percentile_us(99.9) / baseline.percentile_us(99.9)
+        )
+    }));
+    md += &table(
+        "Wake-up lateness at 1 kHz, core 0",
+        &rows,
+        "÷ baseline p99.9",
+    );
+    let all: Vec<&LatencyHistogram> = std::iter::once(&baseline).chain(jitter.iter()).collect();
+    timing::plot_percentiles(&out.join("jitter.png"), "Wake-up lateness at 1 kHz", &all).unwrap();
+    md += "\n![jitter](jitter.png)\n\n";
+    for h in &all {
+        write_hgrm(&out, h);
+    }
+    let late_baseline = {
+        let hist = &baseline.histogram;
+        hist.len() - hist.count_between(0, 500_000)
+    };
+
+    // End to end.
+    let mut e2e_rows = Vec::new();
+    for (tag, hog) in [("idle", false), ("hog", true)] {
+        eprintln!("end to end: {e2e_s} s realtime run, {tag}");
+        let r = e2e(&out, tag, e2e_s, hog);
+        let rtt = &r["latency"][0];
+        e2e_rows.push(format!(
+            "| {tag} | {} | {} | {:.3} % | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} |",
+            r["ticks"],
+            r["missed"],
+            r["compliance_percent"].as_f64().unwrap(),
+            rtt["p50_us"].as_f64().unwrap(),
+            rtt["p90_us"].as_f64().unwrap(),
+            rtt["p99_us"].as_f64().unwrap(),
+            rtt["p99_9_us"].as_f64().unwrap(),
+            rtt["max_us"].as_f64().unwrap()
+        ));
+    }
+    md += &format!(
+        "### End to end: {e2e_s} s realtime `armhil run` of the paper's scenario, deadline 500 µs\n\n\
+         | load | ticks | misses | compliance | rtt p50 µs | p90 | p99 | p99.9 | max |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|\n{}\n\n\
+         Baseline wake-ups later than 500 µs in the jitter run: {late_baseline} of {} \
+         (the floor for deadline misses on this VM). Latency plots: e2e-idle/latency.png, e2e-hog/latency.png.\n\n",
+        e2e_rows.join("\n"),
+        baseline.count()
+    );
+
+    // Lockstep.
+    let seconds = if quick { 5.0 } else { 20.0 };
+    md += &format!(
+        "### Lockstep ({seconds} s of the paper's scenario)\n\n| settings | loop | whole command (start-up, handshake, report files) |\n|---|---:|---:|\n"
+    );
+    for (label, extra) in [
+        ("events, RT settings (default)", vec![]),
+        ("events, --no-rt", vec!["--no-rt"]),
+        ("busy-poll, pinned", vec!["--busy-poll"]),
+    ] {
+        let (looped, whole) = lockstep_throughput(&out, seconds, &extra);
+        md += &format!("| {label} | {looped:.1}x real time | {whole:.1}x |\n");
+    }
+    std::fs::write(out.join("timing.md"), &md).unwrap();
+    println!("{md}");
+    println!("wrote {}", out.join("timing.md").display());
+    armhil::transport::remove_domain(DOMAIN);
+}

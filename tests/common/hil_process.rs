@@ -1,0 +1,127 @@
+//! Plant and controller processes for the HIL tests: each test in its own iceoryx2 domain
+//! and prefix, one at a time, checked to leave nothing in /dev/shm or /tmp/iceoryx2.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+pub static SERIAL: Mutex<()> = Mutex::new(());
+
+/// An isolated iceoryx2 domain + prefix + output folder for one test.
+pub struct Isolation {
+    pub domain: String,
+    pub prefix: String,
+    pub out: PathBuf,
+}
+
+impl Isolation {
+    pub fn new(tag: &str) -> Self {
+        let domain = format!("ahil{}{}_", std::process::id(), tag.replace('-', ""));
+        let out = std::env::temp_dir().join(format!("armhil-hil-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        Isolation {
+            domain,
+            prefix: format!("test-{tag}"),
+            out,
+        }
+    }
+
+    pub fn common_args(&self, extra: &[&str]) -> Vec<String> {
+        let mut args = vec![
+            "--domain".into(),
+            self.domain.clone(),
+            "--prefix".into(),
+            self.prefix.clone(),
+            "--no-rt".into(),
+        ];
+        args.extend(extra.iter().map(|s| s.to_string()));
+        args
+    }
+
+    pub fn plant(&self, extra: &[&str]) -> Child {
+        let mut args = self.common_args(extra);
+        args.extend(["--out".into(), self.out.display().to_string()]);
+        Command::new(env!("CARGO_BIN_EXE_armhil-plant"))
+            .args(&args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    }
+
+    pub fn controller(&self, extra: &[&str]) -> Child {
+        Command::new(env!("CARGO_BIN_EXE_armhil-controller"))
+            .args(self.common_args(extra))
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    }
+
+    pub fn report(&self) -> Value {
+        serde_json::from_str(
+            &std::fs::read_to_string(self.out.join("report.json")).expect("report.json"),
+        )
+        .unwrap()
+    }
+
+    /// Nothing of this domain may remain once its processes are gone.
+    pub fn assert_clean(&self) {
+        armhil::transport::cleanup_dead_nodes(&self.domain);
+        armhil::transport::remove_domain(&self.domain);
+        let mut leftovers = Vec::new();
+        for dir in [Path::new("/dev/shm"), Path::new("/tmp/iceoryx2")] {
+            collect(dir, &self.domain, &mut leftovers);
+        }
+        assert!(leftovers.is_empty(), "left behind: {leftovers:?}");
+    }
+}
+
+fn collect(dir: &Path, needle: &str, out: &mut Vec<PathBuf>) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let path = e.path();
+        if path.is_dir() {
+            collect(&path, needle, out);
+        } else if path
+            .file_name()
+            .is_some_and(|n| n.to_string_lossy().contains(needle))
+        {
+            out.push(path);
+        }
+    }
+}
+
+impl Drop for Isolation {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.out);
+    }
+}
+
+pub fn finish(child: Child, limit: Duration) -> Output {
+    let started = Instant::now();
+    let mut child = child;
+    loop {
+        if child.try_wait().unwrap().is_some() {
+            return child.wait_with_output().unwrap();
+        }
+        if started.elapsed() > limit {
+            let _ = child.kill();
+            let out = child.wait_with_output().unwrap();
+            panic!(
+                "process did not finish in {limit:?}; stderr:\n{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).to_string()
+}

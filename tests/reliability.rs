@@ -1,0 +1,410 @@
+//! Reliability: fault injection, bad input, load and recording, each case with its expected
+//! outcome asserted (docs/reliability.md holds the table and the measured outcomes).
+
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+use std::time::Duration;
+
+use armhil::sim::read_trajectory_csv;
+use common::hil_process::{finish, stderr, Isolation, SERIAL};
+use serde_json::Value;
+
+const LIMIT: Duration = Duration::from_secs(90);
+
+/// Runs plant + controller (controller args `extra`) and returns the plant's report.
+fn pair(
+    iso: &Isolation,
+    plant_extra: &[&str],
+    controller_extra: &[&str],
+) -> (Value, std::process::Output) {
+    let mut plant_args = vec!["--require", "0"];
+    plant_args.extend_from_slice(plant_extra);
+    let plant = iso.plant(&plant_args);
+    let controller = iso.controller(controller_extra);
+    let _ = finish(controller, LIMIT);
+    let p = finish(plant, LIMIT);
+    assert!(
+        p.status.code().is_some_and(|c| c <= 1),
+        "plant: {}",
+        stderr(&p)
+    );
+    (iso.report(), p)
+}
+
+fn u(v: &Value) -> u64 {
+    v.as_u64().unwrap_or_else(|| panic!("not a count: {v}"))
+}
+
+#[test]
+fn controller_stalls_of_5_50_and_500_ms() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    for (ms, expect_fault) in [(5u64, false), (50, true), (500, true)] {
+        let iso = Isolation::new(&format!("stall{ms}"));
+        let (r, _) = pair(&iso, &[], &["--inject", &format!("stall:1000:{ms}")]);
+        let missed = u(&r["missed"]);
+        // A stall of `ms` costs about `ms` ticks (plus the ones it was already late for).
+        assert!(
+            missed >= ms.saturating_sub(2) && missed <= ms + 15,
+            "{ms} ms stall: {missed} misses"
+        );
+        assert_eq!(u(&r["faults_entered"]) > 0, expect_fault, "{ms} ms: {r}");
+        if expect_fault {
+            assert_eq!(u(&r["resumed"]), 1, "{ms} ms: resumes after the stall");
+        }
+        assert!(r["plant"]["final_q"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|x| x.as_f64().is_some()));
+        iso.assert_clean();
+    }
+}
+
+#[test]
+fn inf_and_huge_torques_are_counted_not_applied() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("inf");
+    let (r, _) = pair(&iso, &[], &["--inject", "inf:1500"]);
+    assert!(u(&r["plant"]["faults"]["non_finite_torque"]) >= 400);
+    iso.assert_clean();
+    let iso = Isolation::new("huge");
+    let (r, _) = pair(&iso, &[], &["--inject", "huge:1500"]);
+    assert!(u(&r["plant"]["faults"]["out_of_range_torque"]) >= 400);
+    let peak = r["plant"]["peak_abs_torque_nm"][1].as_f64().unwrap();
+    assert!(peak < 1e6, "a 1e9 N m command reached the plant: {peak}");
+    iso.assert_clean();
+}
+
+#[test]
+fn answers_for_old_seqs_are_discarded_and_fault_the_plant() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("oldseq");
+    let (r, _) = pair(&iso, &[], &["--inject", "old-seq:1000"]);
+    assert!(u(&r["stale_torques"]) >= 900, "{r}");
+    assert!(u(&r["missed"]) >= 900);
+    assert_eq!(u(&r["faults_entered"]), 1);
+    iso.assert_clean();
+}
+
+#[test]
+fn a_flooding_controller_does_not_disturb_the_plant() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("flood");
+    let (r, _) = pair(&iso, &[], &["--inject", "flood:0"]);
+    assert!(u(&r["stale_torques"]) > 1000, "{r}");
+    assert!(u(&r["answered"]) > 1800, "{r}");
+    assert_eq!(u(&r["faults_entered"]), 0);
+    iso.assert_clean();
+}
+
+#[test]
+fn controller_started_before_the_plant() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("early");
+    let controller = iso.controller(&[]);
+    std::thread::sleep(Duration::from_millis(1500));
+    let plant = iso.plant(&["--require", "0"]);
+    let p = finish(plant, LIMIT);
+    let c = finish(controller, LIMIT);
+    assert!(
+        p.status.success() && c.status.success(),
+        "{}{}",
+        stderr(&p),
+        stderr(&c)
+    );
+    assert!(u(&iso.report()["answered"]) > 1800);
+    iso.assert_clean();
+}
+
+#[test]
+fn controller_restarted_ten_times_in_a_row() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("restart10");
+    let plant = iso.plant(&["--require", "0", "--duration", "8"]);
+    for _ in 0..10 {
+        let mut c = iso.controller(&["--duration", "8"]);
+        std::thread::sleep(Duration::from_millis(400));
+        c.kill().unwrap(); // SIGKILL: no cleanup
+        let _ = c.wait();
+        std::thread::sleep(Duration::from_millis(150));
+    }
+    let last = finish(iso.controller(&["--duration", "8"]), LIMIT);
+    let p = finish(plant, LIMIT);
+    assert!(p.status.success(), "{}", stderr(&p));
+    assert!(last.status.success(), "{}", stderr(&last));
+    let r = iso.report();
+    assert_eq!(u(&r["faults_entered"]), 10, "{r}");
+    assert_eq!(u(&r["resumed"]), 10, "{r}");
+    iso.assert_clean();
+}
+
+#[test]
+fn plant_restarted_over_the_stale_memory_of_a_killed_run() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("replant");
+    let mut plant = iso.plant(&["--require", "0", "--duration", "30"]);
+    let controller = iso.controller(&["--duration", "30"]);
+    std::thread::sleep(Duration::from_millis(1000));
+    plant.kill().unwrap();
+    let _ = plant.wait();
+    let c = finish(controller, LIMIT);
+    assert_eq!(c.status.code(), Some(3), "{}", stderr(&c));
+    // Same domain, same prefix, the killed plant's shared memory still there.
+    let (r, p) = pair(&iso, &[], &[]);
+    assert!(p.status.success(), "{}", stderr(&p));
+    assert_eq!(u(&r["ticks"]), 2001);
+    iso.assert_clean();
+}
+
+#[test]
+fn sigterm_leaves_a_complete_csv_and_a_report() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("sigterm");
+    let plant = iso.plant(&["--require", "0", "--duration", "30"]);
+    let controller = iso.controller(&["--duration", "30"]);
+    std::thread::sleep(Duration::from_millis(1500));
+    // SAFETY: signalling our own child.
+    unsafe { libc::kill(plant.id() as i32, libc::SIGTERM) };
+    let p = finish(plant, LIMIT);
+    let c = finish(controller, LIMIT);
+    assert!(c.status.success());
+    assert!(String::from_utf8_lossy(&p.stdout).contains("compliance"));
+    let csv = read_trajectory_csv(&iso.out.join("trajectory.csv")).unwrap();
+    assert_eq!(csv.rows.len() as u64, u(&iso.report()["rows_written"]));
+    iso.assert_clean();
+}
+
+#[test]
+fn a_full_disk_is_a_clear_error_not_a_silent_truncation() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("fulldisk");
+    std::fs::create_dir_all(&iso.out).unwrap();
+    let mounted = Command::new("mount")
+        .args(["-t", "tmpfs", "-o", "size=256k", "tmpfs"])
+        .arg(&iso.out)
+        .status()
+        .unwrap();
+    assert!(
+        mounted.success(),
+        "mounting a 256 KiB tmpfs needs root (CI runs as root)"
+    );
+    let plant = iso.plant(&["--require", "0"]);
+    let controller = iso.controller(&[]);
+    let _ = finish(controller, LIMIT);
+    let p = finish(plant, LIMIT);
+    let stdout = String::from_utf8_lossy(&p.stdout).to_string();
+    let _ = Command::new("umount").arg(&iso.out).status();
+    assert_eq!(p.status.code(), Some(1), "a run that lost data must fail");
+    assert!(
+        stdout.contains("recording FAILED") && stdout.contains("No space left on device"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("were not recorded"), "{stdout}");
+    iso.assert_clean();
+}
+
+#[test]
+fn a_cpu_hog_on_both_cores_slows_but_does_not_break_the_run() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("hog");
+    let hogs: Vec<_> = (0..2)
+        .map(|cpu| {
+            Command::new("taskset")
+                .args(["-c", &cpu.to_string(), "sh", "-c", "while :; do :; done"])
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    let (r, p) = pair(&iso, &[], &[]);
+    for mut h in hogs {
+        let _ = h.kill();
+        let _ = h.wait();
+    }
+    assert!(p.status.success(), "{}", stderr(&p));
+    assert_eq!(u(&r["ticks"]), 2001);
+    assert!(r["compliance_percent"].as_f64().unwrap() > 0.0);
+    iso.assert_clean();
+}
+
+/// Every leaf of a TOML file, with its dotted path.
+fn leaves(value: &toml::Value, path: String, out: &mut Vec<(String, toml::Value)>) {
+    match value {
+        toml::Value::Table(t) => {
+            for (k, v) in t {
+                leaves(
+                    v,
+                    if path.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{path}.{k}")
+                    },
+                    out,
+                );
+            }
+        }
+        toml::Value::Array(a) if a.iter().any(|v| v.is_table()) => {
+            for (i, v) in a.iter().enumerate() {
+                leaves(v, format!("{path}[{i}]"), out);
+            }
+        }
+        other => out.push((path, other.clone())),
+    }
+}
+
+fn set(root: &mut toml::Value, path: &str, new: Option<toml::Value>) {
+    let mut node = root;
+    let parts: Vec<&str> = path.split('.').collect();
+    for part in &parts[..parts.len() - 1] {
+        node = match part.split_once('[') {
+            Some((name, index)) => {
+                &mut node[name][index.trim_end_matches(']').parse::<usize>().unwrap()]
+            }
+            None => &mut node[*part],
+        };
+    }
+    let last = parts[parts.len() - 1];
+    let table = node.as_table_mut().unwrap();
+    match new {
+        Some(v) => {
+            table.insert(last.to_string(), v);
+        }
+        None => {
+            table.remove(last);
+        }
+    }
+}
+
+/// For every field: a wrong type, and (for fields without a default) its absence, must give
+/// exit code 2 with the file and the field named, and write nothing.
+fn sweep(file: &Path, run: &dyn Fn(&Path, &Path) -> std::process::Output, optional: &[&str]) {
+    let text = std::fs::read_to_string(file).unwrap();
+    let root: toml::Value = toml::from_str(&text).unwrap();
+    let mut fields = Vec::new();
+    leaves(&root, String::new(), &mut fields);
+    assert!(fields.len() > 10);
+    let dir = std::env::temp_dir().join(format!("armhil-sweep-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join(file.file_name().unwrap());
+    let out = dir.join("out");
+    let mut cases = 0;
+    for (path, value) in &fields {
+        let key = path.rsplit('.').next().unwrap();
+        let wrong = match value {
+            toml::Value::String(_) => toml::Value::Integer(7),
+            _ => toml::Value::String("seven".into()),
+        };
+        let mut variants = vec![("wrong type", Some(wrong))];
+        if !optional.iter().any(|o| key.starts_with(o)) {
+            variants.push(("missing", None));
+        }
+        for (what, replacement) in variants {
+            let mut mutated = root.clone();
+            set(&mut mutated, path, replacement);
+            std::fs::write(&bad, toml::to_string(&mutated).unwrap()).unwrap();
+            let o = run(&bad, &out);
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{path} {what}: {err}");
+            assert!(
+                err.contains(bad.to_str().unwrap()),
+                "{path} {what}: file not named: {err}"
+            );
+            assert!(err.contains(key), "{path} {what}: field not named: {err}");
+            assert!(!out.exists(), "{path} {what}: something was written");
+            cases += 1;
+        }
+    }
+    // An unknown key at the top level and in a nested table.
+    for path in ["colour", "joints[0].colour"] {
+        if path.starts_with("joints") && root.get("joints").is_none() {
+            continue;
+        }
+        let mut mutated = root.clone();
+        set(&mut mutated, path, Some(toml::Value::Integer(1)));
+        std::fs::write(&bad, toml::to_string(&mutated).unwrap()).unwrap();
+        let o = run(&bad, &out);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{path}: {err}");
+        assert!(
+            err.contains("unknown field") && err.contains("colour"),
+            "{err}"
+        );
+        cases += 1;
+    }
+    eprintln!("{}: {cases} bad variants refused", file.display());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn every_field_of_the_robot_config_is_checked() {
+    let states = common::reference_dir().join("irb120_dynamics_reference.json");
+    sweep(
+        &armhil::config::irb120_config_path(),
+        &|bad, out| {
+            Command::new(env!("CARGO_BIN_EXE_armhil"))
+                .args([
+                    "eval",
+                    "--model",
+                    bad.to_str().unwrap(),
+                    "--states",
+                    states.to_str().unwrap(),
+                ])
+                .stdout(
+                    std::fs::File::create(out.with_extension("never"))
+                        .map(|_| std::process::Stdio::null())
+                        .unwrap(),
+                )
+                .output()
+                .unwrap()
+        },
+        &["offset_deg", "armature", "friction"],
+    );
+}
+
+#[test]
+fn every_field_of_a_scenario_is_checked() {
+    let scenario =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/scenarios/quasi_physical.toml");
+    sweep(
+        &scenario,
+        &|bad, out| {
+            Command::new(env!("CARGO_BIN_EXE_armhil"))
+                .args([
+                    "sim",
+                    bad.to_str().unwrap(),
+                    "--no-plots",
+                    "--out",
+                    out.to_str().unwrap(),
+                ])
+                .output()
+                .unwrap()
+        },
+        // Fields with defaults may be absent.
+        &[
+            "description",
+            "compare_with_ideal",
+            "friction",
+            "saturation",
+            "velocity_limits",
+            "end_stops",
+            "natural_frequency",
+            "damping_ratio",
+            "substeps",
+            "counts_per_rev",
+            "position_noise_std",
+            "velocity_noise_std",
+            "seed",
+            "armature",
+            "friction_scale",
+            "delay_samples",
+            "mismatch",
+            "mass",
+            "com",
+            "inertia",
+            "plant",
+            "sensor",
+            "plant_model",
+        ],
+    );
+}
