@@ -26,19 +26,9 @@ struct Cli {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     armhil::timing::install_stop_handler();
-    let (scenario, robot, origin) = match cli.hil.load() {
+    let (scenario, mut setup) = match cli.hil.load_setup("armhil-controller") {
         Ok(x) => x,
-        Err(e) => {
-            eprintln!("armhil-controller: error: {e}");
-            return ExitCode::from(exit::BAD_INPUT);
-        }
-    };
-    let mut setup = match armhil::sim::build_for::<6>(&scenario, robot, &origin) {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("armhil-controller: error: {e}");
-            return ExitCode::from(exit::BAD_INPUT);
-        }
+        Err(code) => return code,
     };
     let options = armhil::hil::ControllerRunOptions {
         domain: cli.hil.domain.clone(),

@@ -145,6 +145,21 @@ impl HilArgs {
         Ok((scenario, robot, origin))
     }
 
+    /// Loads the scenario and builds the plant and controller of a HIL binary; on bad input
+    /// prints `tool: error: ...` and gives the exit code to return.
+    pub fn load_setup(
+        &self,
+        tool: &str,
+    ) -> Result<(Scenario, armhil::sim::SimSetup<6>), std::process::ExitCode> {
+        let bad = |e: &dyn std::fmt::Display| {
+            eprintln!("{tool}: error: {e}");
+            std::process::ExitCode::from(exit::BAD_INPUT)
+        };
+        let (scenario, robot, origin) = self.load().map_err(|e| bad(&e))?;
+        let setup = armhil::sim::build_for::<6>(&scenario, robot, &origin).map_err(|e| bad(&e))?;
+        Ok((scenario, setup))
+    }
+
     /// The same options as arguments for a child process.
     pub fn to_args(&self) -> Vec<OsString> {
         let mut args: Vec<OsString> = Vec::new();

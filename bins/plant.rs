@@ -25,19 +25,9 @@ struct Cli {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     armhil::timing::install_stop_handler();
-    let (scenario, robot, origin) = match cli.hil.load() {
+    let (scenario, setup) = match cli.hil.load_setup("armhil-plant") {
         Ok(x) => x,
-        Err(e) => {
-            eprintln!("armhil-plant: error: {e}");
-            return ExitCode::from(exit::BAD_INPUT);
-        }
-    };
-    let setup = match armhil::sim::build_for::<6>(&scenario, robot, &origin) {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("armhil-plant: error: {e}");
-            return ExitCode::from(exit::BAD_INPUT);
-        }
+        Err(code) => return code,
     };
     let out_dir = cli
         .out

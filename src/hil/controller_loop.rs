@@ -143,15 +143,15 @@ pub fn run_controller<C: Controller<JOINTS>>(
 ) -> Result<ControllerExit, HilError> {
     let hil = &options.hil;
     let endpoint = ControllerEndpoint::open(&options.domain, &options.prefix)?;
-    let rt = timing::apply_rt(&RtOptions {
-        cpu: hil.controller_cpu,
-        fifo_priority: hil.controller_priority,
-        lock_memory: hil.lock_memory,
-        cpu_dma_latency_zero: hil.cpu_dma_latency,
-    });
-    for w in &rt.warnings {
-        eprintln!("armhil-controller: warning: {w} (continuing without it)");
-    }
+    let _rt = timing::apply_rt_or_warn(
+        "armhil-controller",
+        &RtOptions {
+            cpu: hil.controller_cpu,
+            fifo_priority: hil.controller_priority,
+            lock_memory: hil.lock_memory,
+            cpu_dma_latency_zero: hil.cpu_dma_latency,
+        },
+    );
     controller.reset();
     let mut last_seq: Option<u64> = None;
     let mut answered = 0u64;

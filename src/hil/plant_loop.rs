@@ -57,6 +57,37 @@ fn state_sample(
     }
 }
 
+/// The recorded tick: the state at `t` and what the plant applies over the period (the
+/// sanitised command, or nothing while braked).
+fn tick_row(
+    setup: &SimSetup<JOINTS>,
+    t: f64,
+    command: &JointVector<JOINTS>,
+    faulted: bool,
+) -> Row<JOINTS> {
+    let state = setup.plant.state();
+    Row {
+        t,
+        q: state.q,
+        qd: state.qd,
+        tau: if faulted {
+            JointVector::zeros()
+        } else {
+            setup.plant.sanitized_preview(command)
+        },
+        desired: setup.controller.desired(t),
+    }
+}
+
+/// One period: braked while faulted, else stepped with `command`.
+fn step(setup: &mut SimSetup<JOINTS>, command: &JointVector<JOINTS>, faulted: bool) {
+    if faulted {
+        setup.plant.step_braked();
+    } else {
+        setup.plant.step(command);
+    }
+}
+
 /// Runs the plant side of a HIL scenario; returns the report (also written to `out_dir`).
 pub fn run_plant(
     mut setup: SimSetup<JOINTS>,
@@ -84,15 +115,15 @@ pub fn run_plant(
         Recorder::<JOINTS>::start(&csv, &comment, with_reference).map_err(io(&csv))?;
     let endpoint = PlantEndpoint::open(&options.domain, &options.prefix)?;
     // After the recorder thread exists: it must not inherit the plant's CPU and priority.
-    let rt = timing::apply_rt(&RtOptions {
-        cpu: hil.plant_cpu,
-        fifo_priority: hil.plant_priority,
-        lock_memory: hil.lock_memory,
-        cpu_dma_latency_zero: hil.cpu_dma_latency,
-    });
-    for w in &rt.warnings {
-        eprintln!("armhil-plant: warning: {w} (continuing without it)");
-    }
+    let rt = timing::apply_rt_or_warn(
+        "armhil-plant",
+        &RtOptions {
+            cpu: hil.plant_cpu,
+            fifo_priority: hil.plant_priority,
+            lock_memory: hil.lock_memory,
+            cpu_dma_latency_zero: hil.cpu_dma_latency,
+        },
+    );
     let mut latency = LatencySet::new();
     let mut counters = TickCounters::default();
     let lockstep = hil.mode == HilMode::Lockstep;
@@ -157,18 +188,7 @@ pub fn run_plant(
                 counters.missed += 1;
                 counters.ticks += 1;
                 let t_skipped = k as f64 * period_s;
-                let state = *setup.plant.state();
-                let row = Row {
-                    t: t_skipped,
-                    q: state.q,
-                    qd: state.qd,
-                    tau: if faulted {
-                        JointVector::zeros()
-                    } else {
-                        setup.plant.sanitized_preview(&last_torque)
-                    },
-                    desired: setup.controller.desired(t_skipped),
-                };
+                let row = tick_row(&setup, t_skipped, &last_torque, faulted);
                 recorder.record(TickRecord {
                     row,
                     round_trip_us: f64::NAN,
@@ -176,11 +196,7 @@ pub fn run_plant(
                     faulted,
                 });
                 summary.add(&row);
-                if faulted {
-                    setup.plant.step_braked();
-                } else {
-                    setup.plant.step(&last_torque);
-                }
+                step(&mut setup, &last_torque, faulted);
                 k += 1;
             }
         }
@@ -196,7 +212,6 @@ pub fn run_plant(
         if last {
             flags |= plant_flags::STOPPING;
         }
-        let state = *setup.plant.state();
         let published = endpoint
             .publish_state(state_sample(k, t, setup.plant.measured(), flags))
             .map_err(HilError::Wire)?;
@@ -271,17 +286,7 @@ pub fn run_plant(
                 (held, true, f64::NAN)
             }
         };
-        let row = Row {
-            t,
-            q: state.q,
-            qd: state.qd,
-            tau: if faulted {
-                JointVector::zeros()
-            } else {
-                setup.plant.sanitized_preview(&applied)
-            },
-            desired: setup.controller.desired(t),
-        };
+        let row = tick_row(&setup, t, &applied, faulted);
         if faulted {
             counters.faulted_ticks += 1;
         }
@@ -294,11 +299,7 @@ pub fn run_plant(
         summary.add(&row);
         if !last {
             let before = monotonic_ns();
-            if faulted {
-                setup.plant.step_braked();
-            } else {
-                setup.plant.step(&applied);
-            }
+            step(&mut setup, &applied, faulted);
             latency.step_compute.record_ns(monotonic_ns() - before);
         }
         if status_every > 0 && k > 0 && k.is_multiple_of(status_every) {

@@ -95,3 +95,12 @@ pub fn apply(options: &RtOptions) -> RtGuard {
     }
     guard
 }
+
+/// [`apply`], then one warning line per setting that could not be applied, prefixed by `tool`.
+pub fn apply_or_warn(tool: &str, options: &RtOptions) -> RtGuard {
+    let guard = apply(options);
+    for w in &guard.warnings {
+        eprintln!("{tool}: warning: {w} (continuing without it)");
+    }
+    guard
+}

@@ -215,6 +215,80 @@ fn wait_until<F: FnMut() -> bool>(
     }
 }
 
+/// The four services of a prefix, opened (or created) with the one settings spec.
+struct Services {
+    node: Node<ipc::Service>,
+    names: ServiceNames,
+    state: PubSub<StateSample>,
+    torque: PubSub<TorqueSample>,
+    state_ready: EventService,
+    torque_ready: EventService,
+}
+
+impl Services {
+    fn open(domain: &str, prefix: &str, node_name: &str) -> Result<Self, TransportSetupError> {
+        wire::validate_prefix(prefix).map_err(TransportSetupError::BadPrefix)?;
+        let names = ServiceNames::new(prefix);
+        let node = node(node_name, domain)?;
+        Ok(Services {
+            state: state_service(&node, &names)?,
+            torque: torque_service(&node, &names)?,
+            state_ready: event_service(&node, &names.state_ready)?,
+            torque_ready: event_service(&node, &names.torque_ready)?,
+            node,
+            names,
+        })
+    }
+}
+
+/// A publisher; a full service (its one publisher taken) becomes `taken`.
+fn publisher<T: std::fmt::Debug + ZeroCopySend>(
+    service: &PubSub<T>,
+    name: &str,
+    taken: TransportSetupError,
+) -> Result<Publisher<ipc::Service, T, ()>, TransportSetupError> {
+    service.publisher_builder().create().map_err(|e| {
+        if format!("{e:?}").contains("ExceedsMaxSupportedPublishers") {
+            taken
+        } else {
+            port_error(name, e)
+        }
+    })
+}
+
+fn subscriber<T: std::fmt::Debug + ZeroCopySend>(
+    service: &PubSub<T>,
+    name: &str,
+) -> Result<Subscriber<ipc::Service, T, ()>, TransportSetupError> {
+    service
+        .subscriber_builder()
+        .create()
+        .map_err(|e| port_error(name, e))
+}
+
+fn notifier(
+    service: &EventService,
+    name: &str,
+) -> Result<Notifier<ipc::Service>, TransportSetupError> {
+    service
+        .notifier_builder()
+        .default_event_id(EventId::new(wire::EVENT_SAMPLE_READY))
+        .create()
+        .map_err(|e| port_error(name, e))
+}
+
+fn listener(
+    service: &EventService,
+    name: &str,
+) -> Result<(Listener<ipc::Service>, i32), TransportSetupError> {
+    let listener = service
+        .listener_builder()
+        .create()
+        .map_err(|e| port_error(name, e))?;
+    let fd = listener_fd(&listener);
+    Ok((listener, fd))
+}
+
 /// The plant's ports.
 pub struct PlantEndpoint {
     node: Node<ipc::Service>,
@@ -243,42 +317,19 @@ impl PlantEndpoint {
     /// Opens (or creates) the services on `prefix` in the iceoryx2 `domain`; refuses a
     /// second plant.
     pub fn open(domain: &str, prefix: &str) -> Result<Self, TransportSetupError> {
-        wire::validate_prefix(prefix).map_err(TransportSetupError::BadPrefix)?;
-        let names = ServiceNames::new(prefix);
-        let node = node(&wire::plant_node_name(prefix), domain)?;
-        let state = state_service(&node, &names)?;
-        let torque = torque_service(&node, &names)?;
-        let state_ready = event_service(&node, &names.state_ready)?;
-        let torque_ready = event_service(&node, &names.torque_ready)?;
-        let state_publisher = state.publisher_builder().create().map_err(|e| {
-            if format!("{e:?}").contains("ExceedsMaxSupportedPublishers") {
-                TransportSetupError::SecondPlant {
-                    prefix: prefix.to_string(),
-                }
-            } else {
-                port_error(&names.state, e)
-            }
-        })?;
-        let state_notifier = state_ready
-            .notifier_builder()
-            .default_event_id(EventId::new(wire::EVENT_SAMPLE_READY))
-            .create()
-            .map_err(|e| port_error(&names.state_ready, e))?;
-        let torque_subscriber = torque
-            .subscriber_builder()
-            .create()
-            .map_err(|e| port_error(&names.torque, e))?;
-        let torque_listener = torque_ready
-            .listener_builder()
-            .create()
-            .map_err(|e| port_error(&names.torque_ready, e))?;
+        let sv = Services::open(domain, prefix, &wire::plant_node_name(prefix))?;
+        let second = TransportSetupError::SecondPlant {
+            prefix: prefix.to_string(),
+        };
+        let (torque_listener, torque_listener_fd) =
+            listener(&sv.torque_ready, &sv.names.torque_ready)?;
         Ok(PlantEndpoint {
-            node,
-            state_publisher,
-            state_notifier,
-            torque_subscriber,
-            torque_listener_fd: listener_fd(&torque_listener),
+            state_publisher: publisher(&sv.state, &sv.names.state, second)?,
+            state_notifier: notifier(&sv.state_ready, &sv.names.state_ready)?,
+            torque_subscriber: subscriber(&sv.torque, &sv.names.torque)?,
             torque_listener,
+            torque_listener_fd,
+            node: sv.node,
             prefix: prefix.to_string(),
         })
     }
@@ -353,42 +404,18 @@ impl ControllerEndpoint {
     /// Opens the services on `prefix` in the iceoryx2 `domain` (creating them if the plant
     /// is not up yet); refuses a second controller.
     pub fn open(domain: &str, prefix: &str) -> Result<Self, TransportSetupError> {
-        wire::validate_prefix(prefix).map_err(TransportSetupError::BadPrefix)?;
-        let names = ServiceNames::new(prefix);
-        let node = node(&wire::controller_node_name(prefix), domain)?;
-        let state = state_service(&node, &names)?;
-        let torque = torque_service(&node, &names)?;
-        let state_ready = event_service(&node, &names.state_ready)?;
-        let torque_ready = event_service(&node, &names.torque_ready)?;
-        let torque_publisher = torque.publisher_builder().create().map_err(|e| {
-            if format!("{e:?}").contains("ExceedsMaxSupportedPublishers") {
-                TransportSetupError::SecondController {
-                    prefix: prefix.to_string(),
-                }
-            } else {
-                port_error(&names.torque, e)
-            }
-        })?;
-        let torque_notifier = torque_ready
-            .notifier_builder()
-            .default_event_id(EventId::new(wire::EVENT_SAMPLE_READY))
-            .create()
-            .map_err(|e| port_error(&names.torque_ready, e))?;
-        let state_subscriber = state
-            .subscriber_builder()
-            .create()
-            .map_err(|e| port_error(&names.state, e))?;
-        let state_listener = state_ready
-            .listener_builder()
-            .create()
-            .map_err(|e| port_error(&names.state_ready, e))?;
+        let sv = Services::open(domain, prefix, &wire::controller_node_name(prefix))?;
+        let second = TransportSetupError::SecondController {
+            prefix: prefix.to_string(),
+        };
+        let (state_listener, state_listener_fd) = listener(&sv.state_ready, &sv.names.state_ready)?;
         Ok(ControllerEndpoint {
-            node,
-            state_subscriber,
-            state_listener_fd: listener_fd(&state_listener),
+            torque_publisher: publisher(&sv.torque, &sv.names.torque, second)?,
+            torque_notifier: notifier(&sv.torque_ready, &sv.names.torque_ready)?,
+            state_subscriber: subscriber(&sv.state, &sv.names.state)?,
             state_listener,
-            torque_publisher,
-            torque_notifier,
+            state_listener_fd,
+            node: sv.node,
             prefix: prefix.to_string(),
         })
     }

@@ -98,8 +98,18 @@ fn collect(dir: &Path, needle: &str, out: &mut Vec<PathBuf>) {
 }
 
 impl Drop for Isolation {
+    /// Also when a test failed: remove what its domain left (it is this test's alone).
     fn drop(&mut self) {
         let _ = std::fs::remove_dir_all(&self.out);
+        armhil::transport::cleanup_dead_nodes(&self.domain);
+        armhil::transport::remove_domain(&self.domain);
+        let mut leftovers = Vec::new();
+        for dir in [Path::new("/dev/shm"), Path::new("/tmp/iceoryx2")] {
+            collect(dir, &self.domain, &mut leftovers);
+        }
+        for path in leftovers {
+            let _ = std::fs::remove_file(path);
+        }
     }
 }
 
