@@ -579,6 +579,61 @@ fn lockstep_throughput(out: &Path, seconds: f64, extra: &[&str]) -> (f64, f64) {
     (report["real_time_factor"].as_f64().unwrap(), whole)
 }
 
+/// The criterion results of the dynamics and plant benches (run before this one by
+/// `cargo bench`), with the baselines to compare against.
+fn criterion_section() -> String {
+    let root = std::env::current_exe()
+        .unwrap()
+        .parent()
+        .unwrap()
+        .parent()
+        .unwrap()
+        .parent()
+        .unwrap()
+        .join("criterion");
+    let baselines = [
+        ("irb120/rnea", "Pinocchio 845 ns"),
+        ("irb120/crba", "Pinocchio 477 ns"),
+        ("irb120/aba", "Pinocchio 1840 ns"),
+        ("irb120/gravity", "Pinocchio 526 ns"),
+        ("irb120/forward_kinematics", "Pinocchio 258 ns"),
+        ("irb120/coriolis_matrix", ""),
+        ("irb120/jacobian", ""),
+        ("plant_step/rk4_friction", "MuJoCo 11.7 µs"),
+        ("plant_step/rk4_no_friction", "MuJoCo 6.2 µs"),
+        ("sim_2s/ctc_friction", ""),
+        ("sim_2s/ctc_ideal", ""),
+    ];
+    let mut rows = Vec::new();
+    for (name, baseline) in baselines {
+        let path = root.join(name).join("new/estimates.json");
+        let Ok(text) = std::fs::read_to_string(&path) else {
+            continue;
+        };
+        let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) else {
+            continue;
+        };
+        let Some(ns) = v["median"]["point_estimate"].as_f64() else {
+            continue;
+        };
+        let shown = if ns > 1e6 {
+            format!("{:.2} ms", ns / 1e6)
+        } else if ns > 1e3 {
+            format!("{:.2} µs", ns / 1e3)
+        } else {
+            format!("{ns:.0} ns")
+        };
+        rows.push(format!("| {name} | {shown} | {baseline} |"));
+    }
+    if rows.is_empty() {
+        return "\n(No criterion results found: `cargo bench` runs the dynamics and plant benches before this one.)\n".into();
+    }
+    format!(
+        "\n### Dynamics and plant (criterion medians from this `cargo bench`)\n\n| bench | armhil | baseline |\n|---|---:|---|\n{}\n",
+        rows.join("\n")
+    )
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let value = |flag: &str| {
@@ -778,6 +833,7 @@ fn main() {
         let (looped, whole) = lockstep_throughput(&out, seconds, &extra);
         md += &format!("| {label} | {looped:.1}x real time | {whole:.1}x |\n");
     }
+    md += &criterion_section();
     std::fs::write(out.join("timing.md"), &md).unwrap();
     println!("{md}");
     println!("wrote {}", out.join("timing.md").display());

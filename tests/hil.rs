@@ -183,6 +183,9 @@ fn a_second_plant_on_the_same_prefix_is_refused() {
     let c = finish(controller, LIMIT);
     let p = finish(first, LIMIT);
     assert!(p.status.success() && c.status.success());
+    // The refused plant touched nothing of the first one's output.
+    let csv = read_trajectory_csv(&iso.out.join("trajectory.csv")).unwrap();
+    assert_eq!(csv.rows.len(), 2001);
     iso.assert_clean();
 }
 

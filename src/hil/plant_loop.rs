@@ -111,9 +111,10 @@ pub fn run_plant(
         "armhil-plant {} ({:?}, prefix {}): tau = torque held over [t, t + period); e = q_des - q; rtt_us = state publish to torque receive",
         setup.name, hil.mode, options.prefix
     );
+    // The endpoint first: a refused second plant must not touch the first one's recording.
+    let endpoint = PlantEndpoint::open(&options.domain, &options.prefix)?;
     let mut recorder =
         Recorder::<JOINTS>::start(&csv, &comment, with_reference).map_err(io(&csv))?;
-    let endpoint = PlantEndpoint::open(&options.domain, &options.prefix)?;
     // After the recorder thread exists: it must not inherit the plant's CPU and priority.
     let rt = timing::apply_rt_or_warn(
         "armhil-plant",
