@@ -5,7 +5,7 @@ use std::sync::Once;
 
 use plotters::prelude::*;
 
-use super::run::RunRecord;
+use super::run::{Row, RunRecord};
 
 static FONT: Once = Once::new();
 
@@ -102,84 +102,70 @@ pub fn write_plots<const N: usize>(
     plant: &RunRecord<N>,
     ideal: Option<&RunRecord<N>>,
 ) -> Result<Vec<PathBuf>, String> {
-    let series = |record: &RunRecord<N>,
-                  f: &dyn Fn(&super::run::Row<N>) -> f64|
-     -> Vec<(f64, f64)> { record.rows.iter().map(|r| (r.t, f(r))).collect() };
-    let has_reference = plant.rows.first().is_some_and(|r| r.desired.is_some());
-    let mut written = Vec::new();
-
-    let joints: Vec<Vec<Line>> = (0..N)
-        .map(|i| {
-            let mut lines = Vec::new();
-            if has_reference {
-                lines.push(Line {
-                    label: "desired",
-                    color: DESIRED,
-                    points: series(plant, &|r| r.desired.map_or(f64::NAN, |d| d.q[i])),
-                });
-            }
-            lines.push(Line {
-                label: "plant (PM)",
-                color: PLANT,
-                points: series(plant, &|r| r.q[i]),
-            });
-            if let Some(ideal) = ideal {
-                lines.push(Line {
-                    label: "ideal model (MM)",
-                    color: IDEAL,
-                    points: series(ideal, &|r| r.q[i]),
-                });
-            }
-            lines
-        })
-        .collect();
-    let path = dir.join("joints.png");
-    joint_grid(&path, "Joint positions", "q [rad]", &joints)?;
-    written.push(path);
-
-    if has_reference {
-        let errors: Vec<Vec<Line>> = (0..N)
+    type Quantity<'a, const N: usize> = &'a dyn Fn(&Row<N>, usize) -> f64;
+    let series = |record: &RunRecord<N>, f: Quantity<N>, i: usize| -> Vec<(f64, f64)> {
+        record.rows.iter().map(|r| (r.t, f(r, i))).collect()
+    };
+    // Per joint: the plant's line, the ideal model's (when compared) and optionally the
+    // desired trajectory's, all of one quantity.
+    let panels = |quantity: Quantity<N>, desired: Option<Quantity<N>>| -> Vec<Vec<Line>> {
+        (0..N)
             .map(|i| {
-                let e = |r: &super::run::Row<N>| r.desired.map_or(f64::NAN, |d| d.q[i] - r.q[i]);
-                let mut lines = vec![Line {
+                let mut lines = Vec::new();
+                if let Some(d) = desired {
+                    lines.push(Line {
+                        label: "desired",
+                        color: DESIRED,
+                        points: series(plant, d, i),
+                    });
+                }
+                lines.push(Line {
                     label: "plant (PM)",
                     color: PLANT,
-                    points: series(plant, &e),
-                }];
+                    points: series(plant, quantity, i),
+                });
                 if let Some(ideal) = ideal {
                     lines.push(Line {
                         label: "ideal model (MM)",
                         color: IDEAL,
-                        points: series(ideal, &e),
+                        points: series(ideal, quantity, i),
                     });
                 }
                 lines
             })
-            .collect();
-        let path = dir.join("errors.png");
-        joint_grid(&path, "Tracking error e = q_des - q", "e [rad]", &errors)?;
+            .collect()
+    };
+    let has_reference = plant.rows.first().is_some_and(|r| r.desired.is_some());
+    let desired_q = |r: &Row<N>, i: usize| r.desired.map_or(f64::NAN, |d| d.q[i]);
+    let error = |r: &Row<N>, i: usize| r.desired.map_or(f64::NAN, |d| d.q[i] - r.q[i]);
+    let mut figures: Vec<(&str, &str, &str, Vec<Vec<Line>>)> = vec![(
+        "joints.png",
+        "Joint positions",
+        "q [rad]",
+        panels(
+            &|r, i| r.q[i],
+            has_reference.then_some(&desired_q as Quantity<N>),
+        ),
+    )];
+    if has_reference {
+        figures.push((
+            "errors.png",
+            "Tracking error e = q_des - q",
+            "e [rad]",
+            panels(&error, None),
+        ));
+    }
+    figures.push((
+        "torques.png",
+        "Commanded torque",
+        "tau [N m]",
+        panels(&|r, i| r.tau[i], None),
+    ));
+    let mut written = Vec::new();
+    for (file, title, unit, lines) in figures {
+        let path = dir.join(file);
+        joint_grid(&path, title, unit, &lines)?;
         written.push(path);
     }
-
-    let torques: Vec<Vec<Line>> = (0..N)
-        .map(|i| {
-            let mut lines = vec![Line {
-                label: "plant (PM)",
-                color: PLANT,
-                points: series(plant, &|r| r.tau[i]),
-            }];
-            if let Some(ideal) = ideal {
-                lines.push(Line {
-                    label: "ideal model (MM)",
-                    color: IDEAL,
-                    points: series(ideal, &|r| r.tau[i]),
-                });
-            }
-            lines
-        })
-        .collect();
-    let path = dir.join("torques.png");
-    joint_grid(&path, "Commanded torque", "tau [N m]", &torques)?;
-    written.push(path);
     Ok(written)
 }

@@ -105,34 +105,22 @@ type PubSub<T> =
     iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>;
 type EventService = iceoryx2::service::port_factory::event::PortFactory<ipc::Service>;
 
-fn state_service(
+/// A publish-subscribe service of the wire with the one settings spec.
+fn pubsub_service<T: std::fmt::Debug + ZeroCopySend>(
     node: &Node<ipc::Service>,
-    names: &ServiceNames,
-) -> Result<PubSub<StateSample>, TransportSetupError> {
-    node.service_builder(&service_name(&names.state)?)
-        .publish_subscribe::<StateSample>()
+    name: &str,
+    type_name: &'static str,
+    max_publishers: usize,
+) -> Result<PubSub<T>, TransportSetupError> {
+    node.service_builder(&service_name(name)?)
+        .publish_subscribe::<T>()
         .subscriber_max_buffer_size(SETTINGS.subscriber_buffer)
         .history_size(SETTINGS.history)
-        .max_publishers(SETTINGS.max_state_publishers)
+        .max_publishers(max_publishers)
         .max_subscribers(SETTINGS.max_subscribers)
         .max_nodes(SETTINGS.max_nodes)
         .open_or_create()
-        .map_err(|e| pubsub_error::<StateSample>(&names.state, wire::STATE_TYPE_NAME, e))
-}
-
-fn torque_service(
-    node: &Node<ipc::Service>,
-    names: &ServiceNames,
-) -> Result<PubSub<TorqueSample>, TransportSetupError> {
-    node.service_builder(&service_name(&names.torque)?)
-        .publish_subscribe::<TorqueSample>()
-        .subscriber_max_buffer_size(SETTINGS.subscriber_buffer)
-        .history_size(SETTINGS.history)
-        .max_publishers(SETTINGS.max_torque_publishers)
-        .max_subscribers(SETTINGS.max_subscribers)
-        .max_nodes(SETTINGS.max_nodes)
-        .open_or_create()
-        .map_err(|e| pubsub_error::<TorqueSample>(&names.torque, wire::TORQUE_TYPE_NAME, e))
+        .map_err(|e| pubsub_error::<T>(name, type_name, e))
 }
 
 fn event_service(
@@ -231,8 +219,18 @@ impl Services {
         let names = ServiceNames::new(prefix);
         let node = node(node_name, domain)?;
         Ok(Services {
-            state: state_service(&node, &names)?,
-            torque: torque_service(&node, &names)?,
+            state: pubsub_service(
+                &node,
+                &names.state,
+                wire::STATE_TYPE_NAME,
+                SETTINGS.max_state_publishers,
+            )?,
+            torque: pubsub_service(
+                &node,
+                &names.torque,
+                wire::TORQUE_TYPE_NAME,
+                SETTINGS.max_torque_publishers,
+            )?,
             state_ready: event_service(&node, &names.state_ready)?,
             torque_ready: event_service(&node, &names.torque_ready)?,
             node,
