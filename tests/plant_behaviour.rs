@@ -28,6 +28,12 @@ fn trajectory(name: &str, substeps: u32, integrator: Integrator) -> Vec<JointVec
     let mut sc = scenario(name);
     sc.plant.substeps = substeps;
     sc.plant.integrator = integrator;
+    positions(&sc)
+}
+
+/// q(t) of a scenario's plant run (no ideal twin); the run must be free of faults.
+fn positions(sc: &Scenario) -> Vec<JointVector<6>> {
+    let mut sc = sc.clone();
     sc.compare_with_ideal = false;
     let mut setup = sim::build::<6>(&sc, common::irb120()).unwrap();
     let record = sim::simulate(
@@ -386,14 +392,7 @@ fn controller_model_mismatch_changes_tracking() {
     if let armhil::config::ControllerConfig::ComputedTorque { mismatch, .. } = &mut sc.controller {
         mismatch.mass = Some(vec![1.2; 6]);
     }
-    let mut setup = sim::build::<6>(&sc, common::irb120()).unwrap();
-    let record = sim::simulate(
-        &mut setup.plant,
-        &mut setup.controller,
-        &setup.settings,
-        &mut |_| {},
-    );
-    let mismatched: Vec<_> = record.rows.iter().map(|r| r.q).collect();
+    let mismatched = positions(&sc);
     let d = max_difference(&exact, &mismatched);
     assert!(d[1] > 1e-3, "a 20 % mass error must show: {d:?}");
 }

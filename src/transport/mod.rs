@@ -287,6 +287,21 @@ fn listener(
     Ok((listener, fd))
 }
 
+/// Writes `sample` into a loaned shared-memory sample, sends it and wakes the peer.
+#[inline]
+fn publish<T: std::fmt::Debug + ZeroCopySend>(
+    publisher: &Publisher<ipc::Service, T, ()>,
+    notifier: &Notifier<ipc::Service>,
+    sample: T,
+) -> Result<(), String> {
+    let loan = publisher.loan_uninit().map_err(|e| format!("{e:?}"))?;
+    loan.write_payload(sample)
+        .send()
+        .map_err(|e| format!("{e:?}"))?;
+    let _ = notifier.notify();
+    Ok(())
+}
+
 /// The plant's ports.
 pub struct PlantEndpoint {
     node: Node<ipc::Service>,
@@ -340,15 +355,8 @@ impl PlantEndpoint {
     /// Returns the publish time, ns.
     #[inline]
     pub fn publish_state(&self, mut sample: StateSample) -> Result<u64, String> {
-        let loan = self
-            .state_publisher
-            .loan_uninit()
-            .map_err(|e| format!("{e:?}"))?;
         sample.publish_time_ns = monotonic_ns();
-        loan.write_payload(sample)
-            .send()
-            .map_err(|e| format!("{e:?}"))?;
-        let _ = self.state_notifier.notify();
+        publish(&self.state_publisher, &self.state_notifier, sample)?;
         Ok(sample.publish_time_ns)
     }
 
@@ -471,16 +479,8 @@ impl ControllerEndpoint {
     /// Publishes a torque and wakes the plant.
     #[inline]
     pub fn publish_torque(&self, mut sample: TorqueSample) -> Result<(), String> {
-        let loan = self
-            .torque_publisher
-            .loan_uninit()
-            .map_err(|e| format!("{e:?}"))?;
         sample.publish_time_ns = monotonic_ns();
-        loan.write_payload(sample)
-            .send()
-            .map_err(|e| format!("{e:?}"))?;
-        let _ = self.torque_notifier.notify();
-        Ok(())
+        publish(&self.torque_publisher, &self.torque_notifier, sample)
     }
 
     /// Removes what dead peers left behind.
