@@ -9,7 +9,7 @@ mod plant_loop;
 mod report;
 
 pub use controller_loop::{run_controller, ControllerExit, ControllerRunOptions, FaultInjection};
-pub use plant_loop::{run_plant, PlantRunOptions};
+pub use plant_loop::{run_plant, PlantRunOptions, TickCounters};
 pub use report::{HilReport, LatencySummary};
 
 /// Why a HIL process stopped early.

@@ -25,9 +25,11 @@ pub struct PlantRunOptions {
 }
 
 /// Counters of one run, kept on the stack of the loop.
-#[derive(Clone, Copy, Debug, Default)]
-pub(super) struct TickCounters {
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+pub struct TickCounters {
+    /// Ticks run (answered + missed).
     pub ticks: u64,
+    /// Ticks whose torque arrived in time.
     pub answered: u64,
     pub missed: u64,
     pub stale_torques: u64,

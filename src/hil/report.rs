@@ -80,22 +80,13 @@ pub struct HilReport {
     pub mode: HilMode,
     pub period_s: f64,
     pub deadline_us: u64,
-    pub ticks: u64,
-    /// Ticks whose torque arrived in time.
-    pub answered: u64,
-    pub missed: u64,
+    /// Tick, miss and fault counts (flattened into report.json).
+    #[serde(flatten)]
+    pub counters: TickCounters,
     /// `answered / ticks`, %.
     pub compliance_percent: f64,
     pub required_compliance_percent: f64,
     pub passed: bool,
-    pub stale_torques: u64,
-    pub invalid_torques: u64,
-    pub overrun_ticks: u64,
-    pub faults_entered: u64,
-    pub faulted_ticks: u64,
-    pub resumed: u64,
-    pub controller_deaths_seen: u64,
-    pub interrupted: bool,
     pub recording_path: String,
     pub rows_written: u64,
     pub rows_dropped: u64,
@@ -137,22 +128,12 @@ impl HilReport {
             mode: hil.mode,
             period_s,
             deadline_us: hil.deadline_us,
-            ticks: c.ticks,
-            answered: c.answered,
-            missed: c.missed,
+            counters: *c,
             compliance_percent: compliance,
             required_compliance_percent: hil.required_compliance_percent,
             passed: compliance >= hil.required_compliance_percent
                 && !c.interrupted
                 && recording.error.is_none(),
-            stale_torques: c.stale_torques,
-            invalid_torques: c.invalid_torques,
-            overrun_ticks: c.overrun_ticks,
-            faults_entered: c.faults_entered,
-            faulted_ticks: c.faulted_ticks,
-            resumed: c.resumed,
-            controller_deaths_seen: c.controller_deaths_seen,
-            interrupted: c.interrupted,
             recording_path: recording.path.display().to_string(),
             rows_written: recording.rows_written,
             rows_dropped: recording.rows_dropped,
@@ -184,22 +165,22 @@ impl HilReport {
             ),
             format!(
                 "ticks {}  answered in time {}  missed {}  compliance {:.3} % (required {:.1} %): {}",
-                self.ticks,
-                self.answered,
-                self.missed,
+                self.counters.ticks,
+                self.counters.answered,
+                self.counters.missed,
                 self.compliance_percent,
                 self.required_compliance_percent,
                 if self.passed { "PASS" } else { "FAIL" }
             ),
             format!(
                 "stale torques {}  invalid torques {}  overrun ticks {}  faults {} ({} ticks braked, {} resumed)  controller deaths seen {}",
-                self.stale_torques,
-                self.invalid_torques,
-                self.overrun_ticks,
-                self.faults_entered,
-                self.faulted_ticks,
-                self.resumed,
-                self.controller_deaths_seen
+                self.counters.stale_torques,
+                self.counters.invalid_torques,
+                self.counters.overrun_ticks,
+                self.counters.faults_entered,
+                self.counters.faulted_ticks,
+                self.counters.resumed,
+                self.counters.controller_deaths_seen
             ),
             table_header(),
         ];
@@ -218,7 +199,7 @@ impl HilReport {
             self.rows_written,
             self.recording_path,
             self.rows_dropped,
-            if self.interrupted {
+            if self.counters.interrupted {
                 " (run interrupted)"
             } else {
                 ""
@@ -233,7 +214,7 @@ impl HilReport {
         lines.push(format!(
             "loop: {:.3} s wall for {:.3} s simulated ({:.1}x real time)",
             self.loop_wall_time_s,
-            self.ticks as f64 * self.period_s,
+            self.counters.ticks as f64 * self.period_s,
             self.real_time_factor
         ));
         if let Some(e) = &self.output_error {
