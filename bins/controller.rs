@@ -13,7 +13,7 @@ use hil_args::{exit, HilArgs};
 /// Run the scenario's built-in controller (computed torque, PD + gravity, open loop) against
 /// an armhil-plant on the same prefix. Exits when the plant finishes, dies or stalls.
 #[derive(Parser)]
-#[command(name = "armhil-controller", version, about)]
+#[command(name = "armhil-controller", version)]
 struct Cli {
     #[command(flatten)]
     hil: HilArgs,

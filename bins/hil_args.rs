@@ -23,7 +23,7 @@ pub struct HilArgs {
     #[arg(long, default_value = "default")]
     pub prefix: String,
     /// iceoryx2 domain (file-name prefix of its shared memory); peers must use the same one.
-    #[arg(long, default_value = armhil::transport::DEFAULT_DOMAIN)]
+    #[arg(long, env = "ARMHIL_DOMAIN", default_value = armhil::transport::DEFAULT_DOMAIN)]
     pub domain: String,
     /// Override the scenario's [hil] mode.
     #[arg(long, value_enum)]

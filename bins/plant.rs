@@ -10,10 +10,20 @@ mod hil_args;
 
 use hil_args::{exit, HilArgs};
 
-/// Run the plant of a scenario; a controller (armhil-controller or your own) connects on the
-/// same prefix. Writes trajectory.csv, report.json, *.hgrm and latency.png, prints the report.
+/// The quasi-physical plant of a scenario at its period (1 kHz), owning the clock; a controller
+/// (armhil-controller or your own, see docs/external-controllers.md) connects on the same
+/// prefix, before or after the plant starts.
 #[derive(Parser)]
-#[command(name = "armhil-plant", version, about)]
+#[command(
+    name = "armhil-plant",
+    version,
+    after_help = "The plant's own options: --out DIR (where trajectory.csv, report.json, *.hgrm and \
+latency.png go; default out/<scenario>-hil), --mode realtime|lockstep (lockstep waits for every \
+torque and is bit-identical to `armhil sim`), --duration S (simulated seconds).\n\n\
+Exit codes: 0 deadlines met, 1 compliance below --require or interrupted, 2 bad input, \
+3 no controller came.\n\n\
+Example:\n  armhil-plant --prefix demo --mode lockstep --out out/demo"
+)]
 struct Cli {
     #[command(flatten)]
     hil: HilArgs,

@@ -4,6 +4,8 @@
 //! ```text
 //! cargo run --release --example ctc_controller -- [PREFIX] [DOMAIN]
 //! ```
+//!
+//! DOMAIN defaults to `$ARMHIL_DOMAIN`, else iceoryx2's default.
 
 use armhil::control::{FnController, Formulation, MathematicalModel, Trajectory};
 use armhil::dynamics::JointVector;
@@ -13,7 +15,7 @@ fn main() -> std::process::ExitCode {
     let prefix = args.next().unwrap_or_else(|| "default".into());
     let domain = args
         .next()
-        .unwrap_or_else(|| armhil::transport::DEFAULT_DOMAIN.into());
+        .unwrap_or_else(armhil::transport::domain_from_env);
     armhil::timing::install_stop_handler();
 
     let model = armhil::config::irb120_description()

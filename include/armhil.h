@@ -43,7 +43,7 @@ extern "C" {
 #define ARMHIL_E_SECOND_CONTROLLER (-4) /* one controller per prefix */
 #define ARMHIL_E_SEND (-5)
 #define ARMHIL_E_MODEL (-6)
-#define ARMHIL_E_PLANT_GONE (-7)
+#define ARMHIL_E_PLANT_GONE (-7)       /* the plant's process died or left */
 #define ARMHIL_E_INTERNAL (-99)
 
 /* armhil.StateSample.v1: 128 bytes, published by the plant at the start of period seq. */
@@ -75,9 +75,14 @@ const char *armhil_last_error(void);
 uint64_t armhil_now_ns(void);
 uint32_t armhil_abi_version(void);
 
-/* Connect on `prefix` in iceoryx2 `domain` (NULL: iceoryx2's default "iox2_"). */
+/* Connect on `prefix` in iceoryx2 `domain` (NULL: $ARMHIL_DOMAIN, else iceoryx2's default
+ * "iox2_"). The plant may start before or after: connect, then wait. */
 int armhil_connect(const char *domain, const char *prefix, armhil_client **out);
-/* Wait up to timeout_us for a state newer than the last one returned. */
+/* Wait up to timeout_us for a state newer than the last one returned:
+ *   ARMHIL_OK            `out` holds it; one with ARMHIL_FLAG_STOPPING is the last: answer, exit.
+ *   ARMHIL_TIMEOUT       nothing new: the plant has not started yet, or it is alive. Wait on.
+ *   ARMHIL_E_PLANT_GONE  a plant published on this prefix and its process is gone: exit.
+ * (The liveness check runs after 100 ms of silence, not every period.) */
 int armhil_wait_state(armhil_client *client, uint64_t timeout_us, armhil_state *out);
 /* Answer state `seq` with tau[ARMHIL_JOINTS]. Realtime plants wait 500 us by default. */
 int armhil_send_torque(armhil_client *client, uint64_t seq, const double *tau, uint64_t compute_time_ns);

@@ -60,6 +60,35 @@ pub struct ArmhilClient {
     last_seq: Option<u64>,
     domain: String,
     prefix: String,
+    /// CLOCK_MONOTONIC of the last state returned, or of the connection, ns.
+    last_state_ns: u64,
+    /// CLOCK_MONOTONIC of the last liveness check, ns.
+    last_check_ns: u64,
+}
+
+/// Silence after which `armhil_wait_state` asks whether a plant it has seen is still alive
+/// (iceoryx2's node list: 0.2 to 2.5 ms, so not every period), ns.
+const PLANT_CHECK_AFTER_NS: u64 = 100_000_000;
+
+impl ArmhilClient {
+    /// After a timeout: is the plant that published on this prefix gone? Only a plant that
+    /// was seen can be gone; one that has not started yet is waited for.
+    fn plant_gone(&mut self) -> bool {
+        let now = monotonic_ns();
+        if !self.endpoint.plant_seen()
+            || now - self.last_state_ns < PLANT_CHECK_AFTER_NS
+            || now - self.last_check_ns < PLANT_CHECK_AFTER_NS
+        {
+            return false;
+        }
+        self.last_check_ns = now;
+        let gone = crate::transport::peer_state(&self.domain, &wire::plant_node_name(&self.prefix))
+            != PeerState::Alive;
+        if gone {
+            self.endpoint.cleanup_dead_nodes();
+        }
+        gone
+    }
 }
 
 /// Wire state as C sees it (same layout as [`StateSample`]).
@@ -119,7 +148,7 @@ pub unsafe extern "C" fn armhil_connect(
         // SAFETY: checked for NULL; the caller promises C strings.
         let (domain, prefix) = match unsafe {
             (
-                string_arg(domain, crate::transport::DEFAULT_DOMAIN),
+                string_arg(domain, &crate::transport::domain_from_env()),
                 string_arg(prefix, ""),
             )
         } {
@@ -128,11 +157,14 @@ pub unsafe extern "C" fn armhil_connect(
         };
         match ControllerEndpoint::open(&domain, &prefix) {
             Ok(endpoint) => {
+                let now = monotonic_ns();
                 let client = Box::new(ArmhilClient {
                     endpoint,
                     last_seq: None,
                     domain,
                     prefix,
+                    last_state_ns: now,
+                    last_check_ns: now,
                 });
                 // SAFETY: `out` is valid per the contract.
                 unsafe { *out = Box::into_raw(client) };
@@ -151,9 +183,12 @@ pub unsafe extern "C" fn armhil_connect(
     })
 }
 
-/// Waits up to `timeout_us` for a state newer than the last one returned. `ARMHIL_OK` fills
-/// `out`; `ARMHIL_TIMEOUT` if none came (the plant may be starting, stalled or gone: see
-/// `armhil_plant_alive`). A state with `ARMHIL_FLAG_STOPPING` is the last of the run.
+/// Waits up to `timeout_us` for a state newer than the last one returned.
+///
+/// - `ARMHIL_OK`: `out` holds the state; one with `ARMHIL_FLAG_STOPPING` is the last of the run.
+/// - `ARMHIL_TIMEOUT`: nothing new yet; the plant has not started, or it is alive (keep waiting).
+/// - `ARMHIL_E_PLANT_GONE`: a plant published on this prefix and its process is gone (died or
+///   ended without a STOPPING state reaching us); checked after 100 ms of silence.
 ///
 /// # Safety
 /// `client` comes from `armhil_connect`; `out` is valid.
@@ -183,10 +218,18 @@ pub unsafe extern "C" fn armhil_wait_state(
             ),
             Some(s) => {
                 client.last_seq = Some(s.seq);
+                client.last_state_ns = monotonic_ns();
                 // SAFETY: valid per the contract.
                 unsafe { *out = s };
                 ARMHIL_OK
             }
+            None if client.plant_gone() => fail(
+                ARMHIL_E_PLANT_GONE,
+                format!(
+                    "the plant on prefix {:?} is gone (its process died or left)",
+                    client.prefix
+                ),
+            ),
             None => ARMHIL_TIMEOUT,
         }
     })

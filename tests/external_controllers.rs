@@ -5,13 +5,13 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
-use std::sync::Mutex;
-use std::time::{Duration, Instant};
+use std::process::{Command, Stdio};
+use std::time::Duration;
 
+use common::hil_process::{assert_bit_identical_to_sim, finish, stderr, Isolation, SERIAL};
 use serde_json::Value;
 
-static SERIAL: Mutex<()> = Mutex::new(());
+const LIMIT: Duration = Duration::from_secs(120);
 
 /// target/release (the test binary lives in target/release/deps).
 fn target_dir() -> PathBuf {
@@ -26,95 +26,6 @@ fn target_dir() -> PathBuf {
 
 fn repo() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-struct Run {
-    domain: String,
-    prefix: String,
-    out: PathBuf,
-}
-
-impl Run {
-    fn new(tag: &str) -> Self {
-        let out = std::env::temp_dir().join(format!("armhil-ext-{tag}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&out);
-        std::fs::create_dir_all(&out).unwrap();
-        Run {
-            domain: format!("aext{}{tag}_", std::process::id()),
-            prefix: format!("ext-{tag}"),
-            out,
-        }
-    }
-
-    fn plant(&self, mode: &str) -> Child {
-        Command::new(env!("CARGO_BIN_EXE_armhil-plant"))
-            .args([
-                "--domain",
-                &self.domain,
-                "--prefix",
-                &self.prefix,
-                "--no-rt",
-                "--require",
-                "0",
-                "--mode",
-                mode,
-            ])
-            .arg("--out")
-            .arg(self.out.join("plant"))
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap()
-    }
-
-    fn report(&self) -> Value {
-        serde_json::from_str(&std::fs::read_to_string(self.out.join("plant/report.json")).unwrap())
-            .unwrap()
-    }
-
-    fn cleanup(&self) {
-        armhil::transport::cleanup_dead_nodes(&self.domain);
-        armhil::transport::remove_domain(&self.domain);
-        let leftovers: Vec<_> = std::fs::read_dir("/dev/shm")
-            .unwrap()
-            .flatten()
-            .filter(|e| e.file_name().to_string_lossy().starts_with(&self.domain))
-            .map(|e| e.path())
-            .collect();
-        assert!(leftovers.is_empty(), "left in /dev/shm: {leftovers:?}");
-        let _ = std::fs::remove_dir_all(&self.out);
-    }
-}
-
-fn finish(mut child: Child, limit: Duration) -> Output {
-    let started = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if started.elapsed() > limit {
-            let _ = child.kill();
-            let out = child.wait_with_output().unwrap();
-            panic!(
-                "timed out; stderr:\n{}",
-                String::from_utf8_lossy(&out.stderr)
-            );
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.wait_with_output().unwrap()
-}
-
-/// Max |e| after 0.5 s per joint of the built-in controller offline (the reference).
-fn builtin_errors() -> Vec<f64> {
-    let mut setup =
-        armhil::sim::load::<6>(&repo().join("configs/scenarios/ctc_friction.toml")).unwrap();
-    let record = armhil::sim::simulate(
-        &mut setup.plant,
-        &mut setup.controller,
-        &setup.settings,
-        &mut |_| {},
-    );
-    armhil::sim::RunSummary::of(&record)
-        .max_abs_error_after_0p5s_rad
-        .unwrap()
 }
 
 fn compile_c(out: &Path) -> PathBuf {
@@ -153,7 +64,7 @@ fn compile_cpp(out: &Path) -> PathBuf {
 }
 
 fn python(script: &Path, args: &[&str]) -> Command {
-    let mut cmd = Command::new("python3");
+    let mut cmd = Command::new(common::python::interpreter());
     cmd.arg(script)
         .args(args)
         .env("PYTHONPATH", repo().join("python"))
@@ -162,76 +73,56 @@ fn python(script: &Path, args: &[&str]) -> Command {
 }
 
 /// Runs `controller` against a plant in `mode` and returns the plant's report.
-fn against_plant(run: &Run, mode: &str, mut controller: Command) -> Value {
-    let plant = run.plant(mode);
+fn against_plant(iso: &Isolation, mode: &str, mut controller: Command) -> Value {
+    let plant = iso.plant(&["--require", "0", "--mode", mode]);
     let c = finish(
         controller
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
             .unwrap(),
-        Duration::from_secs(120),
+        LIMIT,
     );
-    let p = finish(plant, Duration::from_secs(120));
-    assert!(
-        c.status.success(),
-        "controller failed: {}",
-        String::from_utf8_lossy(&c.stderr)
-    );
-    assert!(
-        p.status.success(),
-        "plant failed: {}",
-        String::from_utf8_lossy(&p.stderr)
-    );
-    run.report()
+    let p = finish(plant, LIMIT);
+    assert!(c.status.success(), "controller failed: {}", stderr(&c));
+    assert!(p.status.success(), "plant failed: {}", stderr(&p));
+    iso.report()
 }
 
-fn assert_tracks_like_builtin(report: &Value, label: &str) {
-    let builtin = builtin_errors();
-    let got: Vec<f64> = report["plant"]["max_abs_error_after_0p5s_rad"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_f64().unwrap())
-        .collect();
-    for (j, (a, b)) in got.iter().zip(&builtin).enumerate() {
-        assert!(
-            (a - b).abs() <= 1e-9 * b.max(1e-3),
-            "{label} joint {}: {a} vs built-in {b}",
-            j + 1
-        );
-    }
+/// Lockstep: the recording equals the built-in controller's offline run bit for bit;
+/// realtime: a complete run with a deadline report.
+fn controller_modes(label: &str, make: &dyn Fn(&Isolation) -> Command) {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new(&format!("ext{label}l"));
+    let report = against_plant(&iso, "lockstep", make(&iso));
     assert_eq!(report["missed"], 0, "{label}: lockstep never misses");
     assert_eq!(report["ticks"], 2001);
-}
-
-fn controller_modes(label: &str, make: &dyn Fn(&Run) -> Command) {
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let run = Run::new(&format!("{label}l"));
-    let report = against_plant(&run, "lockstep", make(&run));
-    assert_tracks_like_builtin(&report, label);
-    run.cleanup();
-    let run = Run::new(&format!("{label}r"));
-    let report = against_plant(&run, "realtime", make(&run));
+    assert_bit_identical_to_sim(&iso.out.join("trajectory.csv"), &iso.out.join("sim"), label);
+    iso.assert_clean();
+    let iso = Isolation::new(&format!("ext{label}r"));
+    let report = against_plant(&iso, "realtime", make(&iso));
     assert_eq!(report["ticks"], 2001);
     assert!(
         report["answered"].as_u64().unwrap() > 1000,
         "{label}: {report}"
     );
     assert!(report["latency"][0]["p50_us"].as_f64().unwrap() > 0.0);
-    run.cleanup();
+    iso.assert_clean();
+}
+
+/// The example's command line: PREFIX DOMAIN.
+fn example(exe: &Path, iso: &Isolation) -> Command {
+    let mut c = Command::new(exe);
+    c.args([&iso.prefix, &iso.domain]);
+    c
 }
 
 #[test]
 fn c_controller_tracks_like_the_builtin_one() {
-    let tmp = Run::new("cbuild");
-    let exe = compile_c(&tmp.out);
-    controller_modes("c", &|run| {
-        let mut c = Command::new(&exe);
-        c.args([&run.prefix, &run.domain]);
-        c
-    });
-    tmp.cleanup();
+    let build = tempdir("cbuild");
+    let exe = compile_c(&build);
+    controller_modes("c", &|iso| example(&exe, iso));
+    let _ = std::fs::remove_dir_all(build);
 }
 
 #[test]
@@ -242,46 +133,70 @@ fn rust_example_controller_tracks_like_the_builtin_one() {
         "{} not built (cargo test builds examples)",
         exe.display()
     );
-    controller_modes("rust", &|run| {
-        let mut c = Command::new(&exe);
-        c.args([&run.prefix, &run.domain]);
-        c
-    });
+    controller_modes("rust", &|iso| example(&exe, iso));
 }
 
 #[test]
 fn python_controller_tracks_like_the_builtin_one() {
     let script = repo().join("examples/python/ctc_controller.py");
-    controller_modes("py", &|run| python(&script, &[&run.prefix, &run.domain]));
+    controller_modes("py", &|iso| python(&script, &[&iso.prefix, &iso.domain]));
 }
 
 #[test]
 fn cpp_controller_holds_the_arm() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let run = Run::new("cpp");
-    let exe = compile_cpp(&run.out);
-    let mut c = Command::new(&exe);
-    c.args([&run.prefix, &run.domain]);
-    let report = against_plant(&run, "lockstep", c);
+    let build = tempdir("cppbuild");
+    let exe = compile_cpp(&build);
+    let iso = Isolation::new("extcpp");
+    let report = against_plant(&iso, "lockstep", example(&exe, &iso));
     // Holding q = 0 from rest under gravity compensation: the arm stays put.
     let final_q = report["plant"]["final_q"].as_array().unwrap();
     assert!(
         final_q.iter().all(|q| q.as_f64().unwrap().abs() < 0.05),
         "{final_q:?}"
     );
-    run.cleanup();
+    iso.assert_clean();
+    let _ = std::fs::remove_dir_all(build);
+}
+
+/// A scratch folder of this test process.
+fn tempdir(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("armhil-ext-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Runs a Python script (written to a scratch file) with PREFIX DOMAIN EXTRA... and returns
+/// its output.
+fn run_python(iso: &Isolation, code: &str, extra: &[&str]) -> std::process::Output {
+    let dir = tempdir(&format!("py{}", iso.prefix));
+    let script = dir.join("peer.py");
+    std::fs::write(&script, code).unwrap();
+    let mut args = vec![iso.prefix.as_str(), iso.domain.as_str()];
+    args.extend_from_slice(extra);
+    let out = finish(
+        python(&script, &args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap(),
+        Duration::from_secs(30),
+    );
+    let _ = std::fs::remove_dir_all(dir);
+    out
 }
 
 #[test]
 fn python_peer_with_wrong_type_name_or_size_gets_a_clear_error() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let run = Run::new("pywrong");
-    let mut plant = run.plant("realtime");
+    let iso = Isolation::new("extpywrong");
+    let mut plant = iso.plant(&["--require", "0"]);
     std::thread::sleep(Duration::from_millis(500)); // the plant creates the v1 services
-    let script = run.out.join("wrong.py");
-    std::fs::write(
-        &script,
-        r#"
+    for kind in ["name", "size"] {
+        let out = run_python(
+            &iso,
+            r#"
 import ctypes, sys
 import armhil.wire as w
 from armhil import ArmhilError, Client
@@ -300,27 +215,63 @@ except ArmhilError as e:
     sys.exit(0)
 sys.exit(1)
 "#,
-    )
-    .unwrap();
-    for kind in ["name", "size"] {
-        let out = finish(
-            python(&script, &[&run.prefix, &run.domain, kind])
-                .stdout(Stdio::piped())
-                .stderr(Stdio::piped())
-                .spawn()
-                .unwrap(),
-            Duration::from_secs(30),
+            &[kind],
         );
         let text = String::from_utf8_lossy(&out.stdout);
-        assert!(
-            out.status.success(),
-            "{kind}: {}{}",
-            text,
-            String::from_utf8_lossy(&out.stderr)
-        );
+        assert!(out.status.success(), "{kind}: {text}{}", stderr(&out));
         assert!(text.contains("incompatible payload"), "{kind}: {text}");
     }
     let _ = plant.kill();
     let _ = plant.wait();
-    run.cleanup();
+    iso.assert_clean();
+}
+
+#[test]
+fn a_peer_that_created_the_services_with_other_settings_is_named_by_the_plant() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("extsettings");
+    // A raw iceoryx2 peer creates the state service with a buffer of 2 (the wire says 4) and
+    // holds it while the plant starts.
+    let dir = tempdir("settings");
+    let script = dir.join("squat.py");
+    std::fs::write(
+        &script,
+        r#"
+import sys, time
+import iceoryx2 as iox
+import armhil.wire as w
+config = iox.config.default()
+config.global_cfg.prefix = iox.FileName.new(sys.argv[2])
+node = iox.NodeBuilder.new().config(config).create(iox.ServiceType.Ipc)
+service = (node.service_builder(iox.ServiceName.new(f"armhil/{sys.argv[1]}/state"))
+           .publish_subscribe(w.StateSample).subscriber_max_buffer_size(2).create())
+print("created", flush=True)
+time.sleep(float(sys.argv[3]))
+"#,
+    )
+    .unwrap();
+    let mut peer = python(&script, &[&iso.prefix, &iso.domain, "20"])
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut line = String::new();
+    std::io::BufRead::read_line(
+        &mut std::io::BufReader::new(peer.stdout.as_mut().unwrap()),
+        &mut line,
+    )
+    .unwrap();
+    assert_eq!(line.trim(), "created");
+    let p = finish(iso.plant(&["--require", "0"]), LIMIT);
+    let _ = peer.kill();
+    let _ = peer.wait();
+    let text = stderr(&p);
+    assert_eq!(p.status.code(), Some(2), "{text}");
+    assert!(
+        text.contains(
+            "other settings than the armhil wire's: subscriber_max_buffer_size (armhil asks for 4)"
+        ) && text.contains("docs/wire.md"),
+        "{text}"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+    iso.assert_clean();
 }

@@ -7,7 +7,7 @@ mod common;
 use std::process::Command;
 use std::time::Duration;
 
-use common::hil_process::{finish, stderr, Isolation, SERIAL};
+use common::hil_process::{assert_bit_identical_to_sim, finish, stderr, Isolation, SERIAL};
 
 use armhil::sim::read_trajectory_csv;
 
@@ -24,25 +24,11 @@ fn lockstep_pair_is_bit_identical_to_the_offline_run() {
     assert!(p.status.success(), "plant: {}", stderr(&p));
     assert!(c.status.success(), "controller: {}", stderr(&c));
 
-    let sim_dir = iso.out.join("sim");
-    let out = Command::new(env!("CARGO_BIN_EXE_armhil"))
-        .args(["sim", "--no-plots", "--out", sim_dir.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(out.status.success());
-    let hil = read_trajectory_csv(&iso.out.join("trajectory.csv")).unwrap();
-    let sim = read_trajectory_csv(&sim_dir.join("trajectory.csv")).unwrap();
-    assert_eq!(hil.rows.len(), sim.rows.len());
-    assert_eq!(&hil.columns[..sim.columns.len()], &sim.columns[..]);
-    for (k, (a, b)) in hil.rows.iter().zip(&sim.rows).enumerate() {
-        for (c, (x, y)) in a.iter().zip(b).enumerate() {
-            assert!(
-                x.to_bits() == y.to_bits(),
-                "row {k} column {}: {x} vs {y}",
-                sim.columns[c]
-            );
-        }
-    }
+    assert_bit_identical_to_sim(
+        &iso.out.join("trajectory.csv"),
+        &iso.out.join("sim"),
+        "armhil-controller",
+    );
     let report = iso.report();
     assert_eq!(report["missed"], 0);
     assert_eq!(report["mode"], "lockstep");

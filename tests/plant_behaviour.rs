@@ -31,17 +31,22 @@ fn trajectory(name: &str, substeps: u32, integrator: Integrator) -> Vec<JointVec
     positions(&sc)
 }
 
-/// q(t) of a scenario's plant run (no ideal twin); the run must be free of faults.
-fn positions(sc: &Scenario) -> Vec<JointVector<6>> {
+/// The plant's run of a scenario on the IRB 120 (no ideal twin).
+fn plant_run(sc: &Scenario) -> sim::RunRecord<6> {
     let mut sc = sc.clone();
     sc.compare_with_ideal = false;
     let mut setup = sim::build::<6>(&sc, common::irb120()).unwrap();
-    let record = sim::simulate(
+    sim::simulate(
         &mut setup.plant,
         &mut setup.controller,
         &setup.settings,
         &mut |_| {},
-    );
+    )
+}
+
+/// q(t) of a scenario's plant run; the run must be free of faults.
+fn positions(sc: &Scenario) -> Vec<JointVector<6>> {
+    let record = plant_run(sc);
     assert!(record.faults.is_clean(), "{:?}", record.faults);
     record.rows.iter().map(|r| r.q).collect()
 }
@@ -395,4 +400,44 @@ fn controller_model_mismatch_changes_tracking() {
     let mismatched = positions(&sc);
     let d = max_difference(&exact, &mismatched);
     assert!(d[1] > 1e-3, "a 20 % mass error must show: {d:?}");
+}
+
+/// Holding q = 0 from rest on the frictionless IRB 120 with a controller given as a scenario
+/// table; returns the run's largest |q| per joint and whether its state stayed finite.
+fn hold_at_zero(controller: &str) -> ([f64; 6], bool) {
+    let text = format!(
+        "name = \"hold\"\nduration_s = 1.0\n[controller]\n{controller}\n\
+         trajectory = {{ kind = \"waypoints\", times_s = [0.0, 1.0], positions = [[0, 0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 0]] }}\n"
+    );
+    let record = plant_run(&Scenario::parse(&text, Path::new("hold.toml")).unwrap());
+    let mut worst = [0.0_f64; 6];
+    for row in &record.rows {
+        for j in 0..6 {
+            worst[j] = worst[j].max(row.q[j].abs());
+        }
+    }
+    (worst, record.faults.is_clean())
+}
+
+/// docs/external-controllers.md, "Gains that are stable at 1 kHz": a joint-space PD with equal
+/// gains diverges on the light wrist (M66 ~ 4e-6 kg m^2, Kd h / M66 ~ 1e4); computed torque
+/// with the same error dynamics on every joint holds the arm.
+#[test]
+fn equal_pd_gains_diverge_on_the_wrist_and_computed_torque_holds() {
+    let (pd, pd_clean) = hold_at_zero(
+        "kind = \"pd_gravity\"\nkp = [400.0, 400.0, 400.0, 400.0, 400.0, 400.0]\n\
+         kd = [40.0, 40.0, 40.0, 40.0, 40.0, 40.0]",
+    );
+    assert!(
+        !pd_clean || pd[5] > 10.0,
+        "equal gains stayed stable on joint 6: max |q| {pd:?}"
+    );
+    eprintln!("equal PD gains: max |q| {pd:?}, state clean: {pd_clean}");
+    let (ct, ct_clean) =
+        hold_at_zero("kind = \"computed_torque\"\nomega_n = [10.0, 10.0, 10.0, 10.0, 10.0, 10.0]");
+    assert!(ct_clean, "computed torque: plant faults");
+    assert!(
+        ct.iter().all(|q| *q < 1e-6),
+        "computed torque let the arm move: {ct:?}"
+    );
 }

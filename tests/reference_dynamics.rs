@@ -1,4 +1,4 @@
-//! Every quantity of ../shared/reference/irb120_dynamics_reference.json (Pinocchio 4.1),
+//! Every quantity of tests/data/irb120_dynamics_reference.json (Pinocchio 4.1),
 //! for the TOML model and the URDF model, with both formulations.
 
 mod common;

@@ -33,6 +33,23 @@ fn pair(
     (iso.report(), p)
 }
 
+/// Every column of a plant's recording but the measured round trip (wall-clock time).
+fn physics_columns(csv: &Path) -> Vec<Vec<u64>> {
+    let table = read_trajectory_csv(csv).unwrap();
+    let rtt = table.column("rtt_us").unwrap();
+    table
+        .rows
+        .iter()
+        .map(|row| {
+            row.iter()
+                .enumerate()
+                .filter(|(i, _)| *i != rtt)
+                .map(|(_, x)| x.to_bits())
+                .collect()
+        })
+        .collect()
+}
+
 fn u(v: &Value) -> u64 {
     v.as_u64().unwrap_or_else(|| panic!("not a count: {v}"))
 }
@@ -96,20 +113,47 @@ fn answers_for_old_seqs_are_discarded_and_fault_the_plant() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let iso = Isolation::new("oldseq");
     let (r, _) = pair(&iso, &[], &["--inject", "old-seq:1000"]);
-    assert!(u(&r["stale_torques"]) >= 900, "{r}");
-    assert!(u(&r["missed"]) >= 900);
-    assert_eq!(u(&r["faults_entered"]), 1);
+    // From t = 1 s every answer carries the previous seq: every tick there is a miss, whatever
+    // the scheduling, so the plant faults once and never resumes.
+    let csv = read_trajectory_csv(&iso.out.join("trajectory.csv")).unwrap();
+    let (t, missed) = (csv.column("t").unwrap(), csv.column("missed").unwrap());
+    let late: Vec<&Vec<f64>> = csv.rows.iter().filter(|row| row[t] >= 1.0 - 1e-9).collect();
+    assert_eq!(late.len(), 1001);
+    assert!(
+        late.iter().all(|row| row[missed] == 1.0),
+        "an old-seq torque was applied"
+    );
+    assert!(u(&r["missed"]) >= 1001, "{r}");
+    assert!(u(&r["answered"]) <= 1000, "{r}");
+    assert_eq!(u(&r["faults_entered"]), 1, "{r}");
+    assert_eq!(u(&r["resumed"]), 0, "{r}");
+    assert!(
+        u(&r["stale_torques"]) >= 1,
+        "the old-seq answers are counted: {r}"
+    );
     iso.assert_clean();
 }
 
 #[test]
 fn a_flooding_controller_does_not_disturb_the_plant() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    // Lockstep: what the plant applies does not depend on scheduling, so the flooded run must
+    // be the undisturbed one, row for row.
+    let calm = Isolation::new("calm");
+    let _ = pair(&calm, &["--mode", "lockstep"], &[]);
+    let expected = physics_columns(&calm.out.join("trajectory.csv"));
+    calm.assert_clean();
     let iso = Isolation::new("flood");
-    let (r, _) = pair(&iso, &[], &["--inject", "flood:0"]);
-    assert!(u(&r["stale_torques"]) > 1000, "{r}");
-    assert!(u(&r["answered"]) > 1800, "{r}");
-    assert_eq!(u(&r["faults_entered"]), 0);
+    let (r, _) = pair(&iso, &["--mode", "lockstep"], &["--inject", "flood:0"]);
+    // The controller sends 5 torques for older seqs before each answer (none before the
+    // answer to state 0); at least 3 of them reach the plant's 4-deep queue with the answer.
+    let stale = u(&r["stale_torques"]);
+    assert!((3 * 2000..=5 * 2001).contains(&stale), "stale {stale}: {r}");
+    assert_eq!(u(&r["invalid_torques"]), 0, "{r}");
+    assert_eq!(u(&r["answered"]), 2001, "{r}");
+    assert_eq!(u(&r["missed"]), 0, "{r}");
+    let got = physics_columns(&iso.out.join("trajectory.csv"));
+    assert!(got == expected, "the flood changed what the plant applied");
     iso.assert_clean();
 }
 

@@ -4,7 +4,9 @@
  * with the paper's omega_n = [15 15 15 25 25 30], Kd = 2 omega_n, Kp = omega_n^2, tracking
  * eq. 24: q_d,i = A_i sin(2 pi t), A = [2 1.5 1 2.5 2 3].
  *
- * Usage: ctc_controller [PREFIX] [DOMAIN]   (defaults: "default", iceoryx2's default)
+ * Usage: ctc_controller [PREFIX] [DOMAIN]   (defaults: "default", $ARMHIL_DOMAIN or iceoryx2's)
+ * Start it before or after the plant: it waits for the plant, and exits when the plant ends
+ * the run (STOPPING) or its process is gone.
  */
 #include <math.h>
 #include <stdio.h>
@@ -31,27 +33,20 @@ int main(int argc, char **argv) {
         return 2;
     }
     uint64_t answered = 0;
-    int waited_ms = 0;
     for (;;) {
         armhil_state s;
         rc = armhil_wait_state(client, 100000 /* 100 ms */, &s);
-        if (rc == ARMHIL_TIMEOUT) {
-            waited_ms += 100;
-            /* Give the plant 10 s to appear, then 1 s of silence at most. */
-            if ((answered == 0 && waited_ms >= 10000) || (answered > 0 && waited_ms >= 1000)) {
-                fprintf(stderr, "ctc_controller: no state for %d ms: plant %s\n", waited_ms,
-                        armhil_plant_alive(client) ? "stalled" : "gone");
-                armhil_disconnect(client);
-                armhil_model_free(model);
-                return 3;
-            }
-            continue;
+        if (rc == ARMHIL_TIMEOUT) continue; /* the plant has not started yet, or is alive */
+        if (rc == ARMHIL_E_PLANT_GONE) {
+            fprintf(stderr, "ctc_controller: %s\n", armhil_last_error());
+            armhil_disconnect(client);
+            armhil_model_free(model);
+            return 3;
         }
         if (rc != ARMHIL_OK) {
             fprintf(stderr, "ctc_controller: %s: %s\n", armhil_strerror(rc), armhil_last_error());
             break;
         }
-        waited_ms = 0;
         uint64_t started = armhil_now_ns();
         double v[ARMHIL_JOINTS], tau[ARMHIL_JOINTS];
         for (int i = 0; i < ARMHIL_JOINTS; i++) {

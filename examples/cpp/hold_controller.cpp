@@ -27,16 +27,12 @@ int main(int argc, char **argv) {
     }
     std::unique_ptr<armhil_client, ClientDeleter> client(raw_client);
     const std::array<double, ARMHIL_JOINTS> kp{400, 600, 300, 40, 30, 1}, kd{40, 60, 25, 2, 1.5, 0.01};
-    int silent_ms = 0;
     for (;;) {
         armhil_state s{};
         int rc = armhil_wait_state(client.get(), 100000, &s);
-        if (rc == ARMHIL_TIMEOUT) {
-            if ((silent_ms += 100) >= 10000) return 3;
-            continue;
-        }
+        if (rc == ARMHIL_TIMEOUT) continue;       // the plant has not started yet, or is alive
+        if (rc == ARMHIL_E_PLANT_GONE) return 3;  // its process died or left
         if (rc != ARMHIL_OK) return 1;
-        silent_ms = 0;
         std::array<double, ARMHIL_JOINTS> tau{};
         armhil_model_gravity(model.get(), s.q, tau.data());
         for (int i = 0; i < ARMHIL_JOINTS; i++) tau[i] += -kp[i] * s.q[i] - kd[i] * s.qd[i];

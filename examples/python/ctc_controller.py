@@ -3,6 +3,8 @@
 armhil-plant: tau = M(q)(qdd_d + Kd e_dot + Kp e) + C qd + g, tracking eq. 24.
 
 Usage: PYTHONPATH=python python3 examples/python/ctc_controller.py [PREFIX] [DOMAIN]
+Start it before or after the plant: it waits for the plant, and exits when the plant ends the
+run (STOPPING) or its process is gone.
 """
 
 import math
@@ -29,7 +31,7 @@ def computed_torque(model, t, q, qd):
 
 def main():
     prefix = sys.argv[1] if len(sys.argv) > 1 else "default"
-    domain = sys.argv[2] if len(sys.argv) > 2 else "iox2_"
+    domain = sys.argv[2] if len(sys.argv) > 2 else None  # None: $ARMHIL_DOMAIN or iceoryx2's
     model = Model()
     try:
         client = Client(prefix, domain)
@@ -39,10 +41,9 @@ def main():
     answered = 0
     with client:
         while True:
-            state = client.wait_state(10.0 if answered == 0 else 1.0)
+            state = client.wait_state()
             if state is None:
-                alive = client.plant_alive()
-                print(f"ctc_controller.py: no state: plant {'stalled' if alive else 'gone'}", file=sys.stderr)
+                print(f"ctc_controller.py: the plant is gone; answered {answered} states", file=sys.stderr)
                 return 3
             started = time.monotonic_ns()
             tau = computed_torque(model, state.sim_time_s, list(state.q), list(state.qd))

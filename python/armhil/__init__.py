@@ -2,7 +2,7 @@
 
     from armhil import Client
     with Client("default") as c:
-        while (s := c.wait_state(1.0)) is not None:
+        while (s := c.wait_state()) is not None:  # None: the plant is gone
             c.send_torque(s.seq, my_law(s.sim_time_s, s.q, s.qd))
             if s.flags & FLAG_STOPPING:
                 break

@@ -1,6 +1,7 @@
 """A controller's side of the wire in pure Python, on the iceoryx2==0.10.0 wheel."""
 
 import ctypes
+import os
 import time
 
 import iceoryx2 as iox
@@ -18,17 +19,23 @@ def _config(domain: str):
     return config
 
 
+# Silence after which wait_state() asks whether a plant it has seen is still alive (the node
+# list costs 0.2 to 2.5 ms: not every period), s.
+PLANT_CHECK_AFTER_S = 0.1
+
+
 class Client:
-    """Connects to the plant on `prefix` (iceoryx2 `domain`) as its controller.
+    """Connects to the plant on `prefix` (iceoryx2 `domain`; None: $ARMHIL_DOMAIN, else
+    iceoryx2's default) as its controller. The plant may start before or after.
 
     `wait_state()` returns each new state (handshakes are answered here); answer it with
     `send_torque(state.seq, tau)` before the plant's deadline (500 us by default)."""
 
-    def __init__(self, prefix: str, domain: str = wire.DEFAULT_DOMAIN):
+    def __init__(self, prefix: str, domain: str = None):
         iox.set_log_level_from_env_or(iox.LogLevel.Error)
         self.prefix = prefix
-        self.domain = domain
-        self._config = _config(domain)
+        self.domain = domain or os.environ.get("ARMHIL_DOMAIN") or wire.DEFAULT_DOMAIN
+        self._config = _config(self.domain)
         names = wire.service_names(prefix)
         try:
             self._node = (
@@ -57,6 +64,9 @@ class Client:
         self._state_subscriber = state.subscriber_builder().create()
         self._state_listener = state_ready.listener_builder().create()
         self._last_seq = None
+        self._plant_seen = False
+        self._last_state_time = time.monotonic()
+        self._last_check_time = self._last_state_time
 
     def _pubsub(self, name, payload, max_publishers):
         try:
@@ -101,9 +111,14 @@ class Client:
         self._torque_publisher.send_copy(sample)
         self._torque_notifier.notify()
 
-    def wait_state(self, timeout_s: float):
-        """The newest state after the last one returned, or None after `timeout_s`."""
-        deadline = time.monotonic() + timeout_s
+    def wait_state(self, timeout_s: float = None):
+        """The newest state after the last one returned.
+
+        Returns None when the plant is gone: a plant published on this prefix and its process
+        died or left (checked after 100 ms of silence). While the plant has not started yet,
+        or is alive, it waits; with `timeout_s` it raises TimeoutError after that long. A
+        state with FLAG_STOPPING is the last of the run: answer it, then stop."""
+        deadline = None if timeout_s is None else time.monotonic() + timeout_s
         while True:
             newest = None
             handshake = None
@@ -112,6 +127,7 @@ class Client:
                 if sample is None:
                     break
                 s = wire.StateSample.from_buffer_copy(sample.payload().contents)
+                self._plant_seen = True
                 if s.flags & wire.FLAG_HANDSHAKE:
                     handshake = s.seq
                 elif (self._last_seq is None or s.seq > self._last_seq) and (newest is None or s.seq > newest.seq):
@@ -124,11 +140,29 @@ class Client:
                         f"the plant speaks wire ABI {newest.abi_version} but this module speaks {wire.ABI_VERSION}"
                     )
                 self._last_seq = newest.seq
+                self._last_state_time = time.monotonic()
                 return newest
-            remaining = deadline - time.monotonic()
-            if remaining <= 0:
+            if self._plant_gone():
                 return None
-            self._state_listener.timed_wait(iox.Duration.from_secs_f64(min(remaining, 0.1)))
+            now = time.monotonic()
+            if deadline is not None and now >= deadline:
+                raise TimeoutError(f"no state from the plant on prefix {self.prefix!r} within {timeout_s} s")
+            wait = PLANT_CHECK_AFTER_S if deadline is None else min(deadline - now, PLANT_CHECK_AFTER_S)
+            self._state_listener.timed_wait(iox.Duration.from_secs_f64(wait))
+
+    def _plant_gone(self) -> bool:
+        now = time.monotonic()
+        if (
+            not self._plant_seen
+            or now - self._last_state_time < PLANT_CHECK_AFTER_S
+            or now - self._last_check_time < PLANT_CHECK_AFTER_S
+        ):
+            return False
+        self._last_check_time = now
+        if self.plant_alive():
+            return False
+        self._node.try_cleanup_dead_nodes()
+        return True
 
     def send_torque(self, seq: int, tau, compute_time_ns: int = 0):
         """Answers state `seq` with `tau` (6 torques, N m)."""

@@ -26,14 +26,17 @@ pub enum FaultInjection {
     Stall { at: u64, ms: u64 },
     /// At tick `at`, die without cleaning up (as `kill -9` would).
     Abort { at: u64 },
-    /// From tick `from` on, send 10 torques per state (5 for older seqs, then 5 copies).
+    /// From tick `from` on, send 6 torques per state: 5 for the 5 previous seqs, then the
+    /// answer. At least 3 of the 5 reach the plant's 4-deep queue with or before the answer,
+    /// so the plant counts 3 to 5 stale torques per state.
     Flood { from: u64 },
 }
 
 impl std::str::FromStr for FaultInjection {
     type Err = String;
 
-    /// `nan:TICK`, `inf:TICK`, `huge:TICK`, `old-seq:TICK`, `stall:TICK:MS`, `abort:TICK`.
+    /// `nan:TICK`, `inf:TICK`, `huge:TICK`, `old-seq:TICK`, `stall:TICK:MS`, `abort:TICK`,
+    /// `flood:TICK`.
     fn from_str(s: &str) -> Result<Self, String> {
         let parts: Vec<&str> = s.split(':').collect();
         let number = |i: usize| -> Result<u64, String> {
@@ -56,7 +59,7 @@ impl std::str::FromStr for FaultInjection {
             "flood" => FaultInjection::Flood { from: number(1)? },
             other => {
                 return Err(format!(
-                    "unknown fault {other:?} (nan, inf, huge, old-seq, stall, abort)"
+                    "unknown fault {other:?} (nan, inf, huge, old-seq, stall, abort, flood)"
                 ))
             }
         })
@@ -207,22 +210,16 @@ pub fn run_controller<C: Controller<JOINTS>>(
             tau: tau.into(),
         };
         inject(options.inject, state.seq, &mut sample);
-        let copies = match options.inject {
-            Some(FaultInjection::Flood { from }) if state.seq >= from => {
-                for back in (1..=5).rev() {
-                    let stale = TorqueSample {
-                        seq: sample.seq.saturating_sub(back),
-                        ..sample
-                    };
-                    endpoint.publish_torque(stale).map_err(HilError::Wire)?;
-                }
-                5
+        if matches!(options.inject, Some(FaultInjection::Flood { from }) if state.seq >= from) {
+            for back in (1..=5).rev() {
+                let stale = TorqueSample {
+                    seq: sample.seq.saturating_sub(back),
+                    ..sample
+                };
+                endpoint.publish_torque(stale).map_err(HilError::Wire)?;
             }
-            _ => 1,
-        };
-        for _ in 0..copies {
-            endpoint.publish_torque(sample).map_err(HilError::Wire)?;
         }
+        endpoint.publish_torque(sample).map_err(HilError::Wire)?;
         answered += 1;
         last_seq = Some(state.seq);
         if state.flags & plant_flags::STOPPING != 0 {

@@ -33,14 +33,22 @@ pub enum HilError {
 }
 
 /// The shortest way to bring your own Rust controller: connect `controller` to the plant on
-/// `prefix` (iceoryx2's default domain, no real-time settings: apply your own) and answer
-/// every state until the plant ends the run, dies or stalls, or SIGINT/SIGTERM arrives (call
-/// [`crate::timing::install_stop_handler`] first for the latter).
+/// `prefix` (in the domain of `$ARMHIL_DOMAIN`, else iceoryx2's default; no real-time
+/// settings: apply your own) and answer every state until the plant ends the run, dies or
+/// stalls, or SIGINT/SIGTERM arrives (call [`crate::timing::install_stop_handler`] first for
+/// the latter).
+///
+/// Holding the arm at q = 0 by computed torque, `tau = M(q) (-100 q - 20 qd) + C qd + g`
+/// (a PD with equal joint-space gains would diverge on the IRB 120's light wrist):
 ///
 /// ```no_run
-/// use armhil::control::FnController;
+/// use armhil::control::{FnController, Formulation, MathematicalModel};
 /// use armhil::dynamics::JointVector;
-/// let mut hold_still = FnController(|_t: f64, q: &JointVector<6>, qd: &JointVector<6>| -(q * 50.0 + qd * 5.0));
+/// let model = armhil::config::irb120_description().into_model::<6>().unwrap();
+/// let mut dynamics = MathematicalModel::new(model, Formulation::Recursive);
+/// let mut hold_still = FnController(move |_t: f64, q: &JointVector<6>, qd: &JointVector<6>| {
+///     dynamics.inverse_dynamics(q, qd, &-(q * 100.0 + qd * 20.0))
+/// });
 /// let outcome = armhil::hil::serve("default", &mut hold_still).unwrap();
 /// println!("{outcome:?}");
 /// ```
@@ -60,7 +68,7 @@ pub fn serve<C: crate::control::Controller<{ crate::wire::JOINTS }>>(
     run_controller(
         controller,
         &ControllerRunOptions {
-            domain: crate::transport::DEFAULT_DOMAIN.to_string(),
+            domain: crate::transport::domain_from_env(),
             prefix: prefix.to_string(),
             hil,
             inject: None,

@@ -320,9 +320,12 @@ pub fn run_plant(
         k += 1;
     }
     if counters.interrupted {
+        let why = match timing::stop_signal() {
+            0 => "the lockstep controller is gone".to_string(),
+            signal => format!("signal {signal}"),
+        };
         eprintln!(
-            "armhil-plant: stopped by signal {} at t = {:.3} s; flushing the recording",
-            timing::stop_signal(),
+            "armhil-plant: stopped ({why}) at t = {:.3} s; flushing the recording",
             k as f64 * period_s
         );
         let _ = endpoint.publish_state(state_sample(

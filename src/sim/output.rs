@@ -1,4 +1,4 @@
-//! `trajectory.csv`: the column layout of ../shared/reference/traj_*.csv.
+//! `trajectory.csv`: the column layout of the reference trajectories (tests/data/traj_*.csv).
 
 use std::io::Write;
 use std::path::Path;

@@ -7,6 +7,18 @@ use iceoryx2::prelude::*;
 /// iceoryx2's own default: what external peers (Python, C) use unless told otherwise.
 pub const DEFAULT_DOMAIN: &str = "iox2_";
 
+/// The environment variable that names the domain when no `--domain` (or, in the C and
+/// Python clients, no domain argument) is given.
+pub const DOMAIN_ENV: &str = "ARMHIL_DOMAIN";
+
+/// `$ARMHIL_DOMAIN` if set and not empty, else [`DEFAULT_DOMAIN`].
+pub fn domain_from_env() -> String {
+    std::env::var(DOMAIN_ENV)
+        .ok()
+        .filter(|d| !d.is_empty())
+        .unwrap_or_else(|| DEFAULT_DOMAIN.to_string())
+}
+
 /// The iceoryx2 configuration of `domain` (letters, digits and '_', at most 32 characters).
 pub fn domain_config(domain: &str) -> Result<Config, String> {
     if domain.is_empty()

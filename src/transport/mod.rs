@@ -8,14 +8,19 @@
 mod domain;
 mod liveness;
 
-pub use domain::{domain_config, remove_domain, DEFAULT_DOMAIN};
+pub use domain::{domain_config, domain_from_env, remove_domain, DEFAULT_DOMAIN, DOMAIN_ENV};
 pub use liveness::{cleanup_dead_nodes, peer_state, PeerState};
 
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::publisher::PublisherCreateError;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
+use iceoryx2::service::builder::event::{EventOpenError, EventOpenOrCreateError};
+use iceoryx2::service::builder::publish_subscribe::{
+    PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError,
+};
 
 use crate::timing::monotonic_ns;
 use crate::wire::{self, ServiceNames, StateSample, TorqueSample, ABI_VERSION, SETTINGS};
@@ -37,6 +42,14 @@ pub enum TransportSetupError {
         expected: &'static str,
         size: usize,
         reason: String,
+    },
+    /// A service exists with settings other than the wire's (a peer created it with another
+    /// buffer size, history, port or node count).
+    #[error("service {service} exists with other settings than the armhil wire's: {setting} (armhil asks for {ours}); whoever creates a service fixes its settings, so every peer must use the table \"Services\" of docs/wire.md")]
+    SettingMismatch {
+        service: String,
+        setting: &'static str,
+        ours: String,
     },
     /// A service could not be opened or created.
     #[error("cannot open or create service {service}: {reason}")]
@@ -83,21 +96,84 @@ fn service_name(name: &str) -> Result<ServiceName, TransportSetupError> {
 fn pubsub_error<T>(
     service: &str,
     expected: &'static str,
-    e: impl std::fmt::Debug,
+    max_publishers: usize,
+    e: PublishSubscribeOpenOrCreateError,
 ) -> TransportSetupError {
-    let reason = format!("{e:?}");
-    if reason.contains("IncompatibleTypes") {
-        TransportSetupError::IncompatibleWire {
+    use PublishSubscribeOpenError as Open;
+    let mismatch = |setting: &'static str, ours: usize| TransportSetupError::SettingMismatch {
+        service: service.to_string(),
+        setting,
+        ours: ours.to_string(),
+    };
+    match e {
+        PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(open) => match open {
+            Open::IncompatibleTypes => TransportSetupError::IncompatibleWire {
+                service: service.to_string(),
+                expected,
+                size: std::mem::size_of::<T>(),
+                reason: format!("{open:?}"),
+            },
+            Open::DoesNotSupportRequestedMinBufferSize => {
+                mismatch("subscriber_max_buffer_size", SETTINGS.subscriber_buffer)
+            }
+            Open::DoesNotSupportRequestedMinHistorySize => {
+                mismatch("history_size", SETTINGS.history)
+            }
+            Open::DoesNotSupportRequestedAmountOfPublishers => {
+                mismatch("max_publishers", max_publishers)
+            }
+            Open::DoesNotSupportRequestedAmountOfSubscribers => {
+                mismatch("max_subscribers", SETTINGS.max_subscribers)
+            }
+            Open::DoesNotSupportRequestedAmountOfNodes => mismatch("max_nodes", SETTINGS.max_nodes),
+            other => TransportSetupError::Service {
+                service: service.to_string(),
+                reason: format!("PublishSubscribeOpenError::{other:?}"),
+            },
+        },
+        other => TransportSetupError::Service {
             service: service.to_string(),
-            expected,
-            size: std::mem::size_of::<T>(),
-            reason,
-        }
-    } else {
-        TransportSetupError::Service {
+            reason: format!("{other:?}"),
+        },
+    }
+}
+
+fn event_error(service: &str, e: EventOpenOrCreateError) -> TransportSetupError {
+    use EventOpenError as Open;
+    let mismatch = |setting: &'static str, ours: String| TransportSetupError::SettingMismatch {
+        service: service.to_string(),
+        setting,
+        ours,
+    };
+    match e {
+        EventOpenOrCreateError::EventOpenError(open) => match open {
+            Open::DoesNotSupportRequestedAmountOfNotifiers => {
+                mismatch("max_notifiers", SETTINGS.max_event_ports.to_string())
+            }
+            Open::DoesNotSupportRequestedAmountOfListeners => {
+                mismatch("max_listeners", SETTINGS.max_event_ports.to_string())
+            }
+            Open::DoesNotSupportRequestedMaxEventId => {
+                mismatch("event_id_max_value", wire::EVENT_PEER_DEAD.to_string())
+            }
+            Open::DoesNotSupportRequestedAmountOfNodes => {
+                mismatch("max_nodes", SETTINGS.max_nodes.to_string())
+            }
+            Open::IncompatibleNotifierDeadEvent => {
+                mismatch("notifier_dead_event", wire::EVENT_PEER_DEAD.to_string())
+            }
+            Open::IncompatibleNotifierCreatedEvent | Open::IncompatibleNotifierDroppedEvent => {
+                mismatch("notifier created/dropped events", "disabled".to_string())
+            }
+            other => TransportSetupError::Service {
+                service: service.to_string(),
+                reason: format!("EventOpenError::{other:?}"),
+            },
+        },
+        other => TransportSetupError::Service {
             service: service.to_string(),
-            reason,
-        }
+            reason: format!("{other:?}"),
+        },
     }
 }
 
@@ -120,7 +196,7 @@ fn pubsub_service<T: std::fmt::Debug + ZeroCopySend>(
         .max_subscribers(SETTINGS.max_subscribers)
         .max_nodes(SETTINGS.max_nodes)
         .open_or_create()
-        .map_err(|e| pubsub_error::<T>(name, type_name, e))
+        .map_err(|e| pubsub_error::<T>(name, type_name, max_publishers, e))
 }
 
 fn event_service(
@@ -137,10 +213,7 @@ fn event_service(
         .disable_notifier_created_event()
         .disable_notifier_dropped_event()
         .open_or_create()
-        .map_err(|e| TransportSetupError::Service {
-            service: name.to_string(),
-            reason: format!("{e:?}"),
-        })
+        .map_err(|e| event_error(name, e))
 }
 
 fn port_error(service: &str, e: impl std::fmt::Debug) -> TransportSetupError {
@@ -245,12 +318,9 @@ fn publisher<T: std::fmt::Debug + ZeroCopySend>(
     name: &str,
     taken: TransportSetupError,
 ) -> Result<Publisher<ipc::Service, T, ()>, TransportSetupError> {
-    service.publisher_builder().create().map_err(|e| {
-        if format!("{e:?}").contains("ExceedsMaxSupportedPublishers") {
-            taken
-        } else {
-            port_error(name, e)
-        }
+    service.publisher_builder().create().map_err(|e| match e {
+        PublisherCreateError::ExceedsMaxSupportedPublishers => taken,
+        other => port_error(name, other),
     })
 }
 
@@ -404,6 +474,8 @@ pub struct ControllerEndpoint {
     torque_publisher: Publisher<ipc::Service, TorqueSample, ()>,
     torque_notifier: Notifier<ipc::Service>,
     prefix: String,
+    /// Whether any state (a handshake included) has arrived from a plant.
+    plant_seen: std::cell::Cell<bool>,
 }
 
 impl ControllerEndpoint {
@@ -423,7 +495,15 @@ impl ControllerEndpoint {
             state_listener_fd,
             node: sv.node,
             prefix: prefix.to_string(),
+            plant_seen: std::cell::Cell::new(false),
         })
+    }
+
+    /// Whether a plant has published on this prefix since the endpoint opened (a handshake
+    /// counts): until then a silent prefix means "not started yet", afterwards "stalled or
+    /// gone".
+    pub fn plant_seen(&self) -> bool {
+        self.plant_seen.get()
     }
 
     pub fn prefix(&self) -> &str {
@@ -452,6 +532,7 @@ impl ControllerEndpoint {
             || {
                 while let Ok(Some(sample)) = subscriber.receive() {
                     let s = *sample;
+                    self.plant_seen.set(true);
                     if s.flags & wire::plant_flags::HANDSHAKE != 0 {
                         handshake = Some(s.seq);
                     } else if after.is_none_or(|a| s.seq > a)

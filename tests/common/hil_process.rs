@@ -132,6 +132,30 @@ pub fn finish(child: Child, limit: Duration) -> Output {
     }
 }
 
+/// Runs `armhil sim` of the default scenario into `sim_dir` and asserts that the plant's
+/// recording `hil_csv` holds the same rows, bit for bit, in the columns both have.
+pub fn assert_bit_identical_to_sim(hil_csv: &Path, sim_dir: &Path, label: &str) {
+    let out = Command::new(env!("CARGO_BIN_EXE_armhil"))
+        .args(["sim", "--no-plots", "--out"])
+        .arg(sim_dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "armhil sim: {}", stderr(&out));
+    let hil = armhil::sim::read_trajectory_csv(hil_csv).unwrap();
+    let sim = armhil::sim::read_trajectory_csv(&sim_dir.join("trajectory.csv")).unwrap();
+    assert_eq!(hil.rows.len(), sim.rows.len(), "{label}: row count");
+    assert_eq!(&hil.columns[..sim.columns.len()], &sim.columns[..]);
+    for (k, (a, b)) in hil.rows.iter().zip(&sim.rows).enumerate() {
+        for (c, (x, y)) in a.iter().zip(b).enumerate() {
+            assert!(
+                x.to_bits() == y.to_bits(),
+                "{label}: row {k} column {}: {x} vs {y}",
+                sim.columns[c]
+            );
+        }
+    }
+}
+
 pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).to_string()
 }

@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 pub mod hil_process;
+pub mod python;
 
 use std::path::PathBuf;
 
@@ -10,16 +11,9 @@ use armhil::dynamics::JointVector;
 use armhil::model::RobotModel;
 use armhil::rng::Rng;
 
-/// `../shared/reference/` beside the repository (CI lays a copy of shared/ there too).
+/// `tests/data/`: the Pinocchio reference data, vendored (see its README.md).
 pub fn reference_dir() -> PathBuf {
-    let here = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let dir = here.join("../shared/reference");
-    assert!(
-        dir.is_dir(),
-        "reference data not found at {} (shared/ must sit beside the checkout)",
-        dir.display()
-    );
-    dir
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data")
 }
 
 /// The paper's IRB 120 from configs/irb120.toml.
