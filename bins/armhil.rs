@@ -13,9 +13,6 @@ mod hil_args;
 mod run_command;
 mod sim_command;
 
-/// Exit code for bad input (config, CLI arguments, data files).
-const EXIT_BAD_INPUT: u8 = 2;
-
 #[derive(Parser)]
 #[command(
     name = "armhil",
@@ -76,8 +73,8 @@ fn main() -> ExitCode {
 }
 
 pub(crate) fn bad_input(message: impl std::fmt::Display) -> ExitCode {
-    eprintln!("armhil: error: {message}");
-    ExitCode::from(EXIT_BAD_INPUT)
+    armhil::note!("armhil: error: {message}");
+    ExitCode::from(armhil::exit_code::BAD_INPUT)
 }
 
 fn run_eval(model_path: &std::path::Path, states_path: &std::path::Path) -> ExitCode {
@@ -85,9 +82,9 @@ fn run_eval(model_path: &std::path::Path, states_path: &std::path::Path) -> Exit
         Ok(d) => d,
         Err(e) => return bad_input(e),
     };
-    let text = match std::fs::read_to_string(states_path) {
+    let text = match config::read_input_file(states_path) {
         Ok(t) => t,
-        Err(e) => return bad_input(format!("{}: cannot read: {e}", states_path.display())),
+        Err(e) => return bad_input(e),
     };
     let dof = description.dof();
     let states = match eval::parse_states(&text, dof) {
@@ -105,11 +102,11 @@ fn run_eval(model_path: &std::path::Path, states_path: &std::path::Path) -> Exit
     }));
     match serde_json::to_string(&results) {
         Ok(json) => {
-            println!("{json}");
+            armhil::say!("{json}");
             ExitCode::SUCCESS
         }
         Err(e) => {
-            eprintln!("armhil: error: cannot serialise results: {e}");
+            armhil::note!("armhil: error: cannot serialise results: {e}");
             ExitCode::FAILURE
         }
     }

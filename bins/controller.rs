@@ -18,7 +18,7 @@ struct Cli {
     #[command(flatten)]
     hil: HilArgs,
     /// Misbehave on purpose (tests): nan:TICK, inf:TICK, huge:TICK, old-seq:TICK,
-    /// stall:TICK:MS, abort:TICK, flood:TICK.
+    /// stall:TICK:MS, abort:TICK, flood:TICK, future-seq:TICK.
     #[arg(long)]
     inject: Option<FaultInjection>,
 }
@@ -39,11 +39,11 @@ fn main() -> ExitCode {
     match armhil::hil::run_controller(&mut setup.controller, &options) {
         Ok(outcome) => {
             let (message, is_error) = outcome.describe(&options.prefix, &options.hil);
-            eprintln!("armhil-controller: {message}");
+            armhil::note!("armhil-controller: {message}");
             ExitCode::from(if is_error { exit::PEER } else { exit::OK })
         }
         Err(e) => {
-            eprintln!("armhil-controller: error: {e}");
+            armhil::note!("armhil-controller: error: {e}");
             ExitCode::from(exit::BAD_INPUT)
         }
     }

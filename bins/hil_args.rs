@@ -130,6 +130,8 @@ impl HilArgs {
             }
             .in_file(&origin)
         })?;
+        // The same checks as the file's, on the overridden values.
+        scenario.validate().map_err(|e| e.in_file(&origin))?;
         let robot = scenario.load_robot()?;
         if robot.dof() != armhil::wire::JOINTS {
             return Err(ConfigError::Unsupported {
@@ -152,7 +154,7 @@ impl HilArgs {
         tool: &str,
     ) -> Result<(Scenario, armhil::sim::SimSetup<6>), std::process::ExitCode> {
         let bad = |e: &dyn std::fmt::Display| {
-            eprintln!("{tool}: error: {e}");
+            armhil::note!("{tool}: error: {e}");
             std::process::ExitCode::from(exit::BAD_INPUT)
         };
         let (scenario, robot, origin) = self.load().map_err(|e| bad(&e))?;
@@ -202,14 +204,5 @@ impl HilArgs {
     }
 }
 
-/// Exit codes shared by the HIL binaries.
-pub mod exit {
-    /// Run complete, compliance met.
-    pub const OK: u8 = 0;
-    /// Run complete, compliance below the requirement (or interrupted).
-    pub const COMPLIANCE: u8 = 1;
-    /// Bad input: config, CLI, wire peer.
-    pub const BAD_INPUT: u8 = 2;
-    /// The peer died, stalled or never came.
-    pub const PEER: u8 = 3;
-}
+/// The exit codes (one table for every binary: `armhil::exit_code`).
+pub use armhil::exit_code as exit;

@@ -20,8 +20,9 @@ use hil_args::{exit, HilArgs};
     after_help = "The plant's own options: --out DIR (where trajectory.csv, report.json, *.hgrm and \
 latency.png go; default out/<scenario>-hil), --mode realtime|lockstep (lockstep waits for every \
 torque and is bit-identical to `armhil sim`), --duration S (simulated seconds).\n\n\
-Exit codes: 0 deadlines met, 1 compliance below --require or interrupted, 2 bad input, \
-3 no controller came.\n\n\
+Exit codes: 0 PASS (deadlines met, plant sane, recording complete), 1 FAIL (compliance below \
+--require, bad torques, braked ticks, interrupted, recording failed), 2 bad input, 3 no \
+controller came, 4 the plant diverged.\n\n\
 Example:\n  armhil-plant --prefix demo --mode lockstep --out out/demo"
 )]
 struct Cli {
@@ -48,22 +49,21 @@ fn main() -> ExitCode {
         out_dir,
         hil: scenario.hil.clone(),
     };
-    eprintln!(
+    armhil::note!(
         "armhil-plant: {} on prefix {:?}, {:?}, {} s; waiting for a controller",
-        scenario.name, options.prefix, options.hil.mode, scenario.duration_s
+        scenario.name,
+        options.prefix,
+        options.hil.mode,
+        scenario.duration_s
     );
     match armhil::hil::run_plant(setup, &options) {
         Ok(report) => {
-            println!("{}", report.text());
-            println!("wrote {}", options.out_dir.display());
-            ExitCode::from(if report.passed {
-                exit::OK
-            } else {
-                exit::COMPLIANCE
-            })
+            armhil::say!("{}", report.text());
+            armhil::say!("wrote {}", options.out_dir.display());
+            ExitCode::from(report.verdict.exit_code())
         }
         Err(e) => {
-            eprintln!("armhil-plant: error: {e}");
+            armhil::note!("armhil-plant: error: {e}");
             ExitCode::from(match e {
                 armhil::hil::HilError::NoController { .. } => exit::PEER,
                 armhil::hil::HilError::Io { .. } => 1,

@@ -1,7 +1,8 @@
 //! `armhil run`: start armhil-plant and armhil-controller, wait for both, pass the report on.
 
+use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, ExitCode};
+use std::process::{Child, Command, ExitCode, ExitStatus};
 use std::time::Duration;
 
 use crate::hil_args::{exit, HilArgs};
@@ -12,9 +13,24 @@ fn sibling(name: &str) -> PathBuf {
         .map_or_else(|| PathBuf::from(name), |dir| dir.join(name))
 }
 
+/// Starts a child that gets SIGTERM (and so brakes, flushes and exits) when `armhil run`
+/// dies, even by `kill -9`.
 fn spawn(name: &str, args: &[std::ffi::OsString]) -> Result<Child, String> {
     let path = sibling(name);
-    Command::new(&path).args(args).spawn().map_err(|e| {
+    let parent = std::process::id() as libc::pid_t;
+    let mut command = Command::new(&path);
+    command.args(args);
+    // SAFETY: prctl, getppid and raise are async-signal-safe; nothing is allocated.
+    unsafe {
+        command.pre_exec(move || {
+            libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
+            if libc::getppid() != parent {
+                libc::raise(libc::SIGTERM); // the parent died before prctl took effect
+            }
+            Ok(())
+        });
+    }
+    command.spawn().map_err(|e| {
         format!(
             "cannot start {}: {e} (build it with `cargo build --release`)",
             path.display()
@@ -29,9 +45,48 @@ fn terminate(child: &Child) {
     }
 }
 
+/// The output folder exists (or is created) and takes files: checked before anything
+/// starts, so a bad `--out` is an error at once, not a plant that never comes up.
+fn check_output_folder(dir: &Path) -> Result<(), String> {
+    let fail = |e: std::io::Error| {
+        format!(
+            "{}: cannot write the run's output there: {e}",
+            dir.display()
+        )
+    };
+    std::fs::create_dir_all(dir).map_err(fail)?;
+    let probe = dir.join(format!(".armhil-write-check-{}", std::process::id()));
+    std::fs::write(&probe, b"").map_err(fail)?;
+    std::fs::remove_file(&probe).map_err(fail)
+}
+
+/// How a child ended, for the user, and the code it stands for.
+fn outcome(name: &str, status: ExitStatus) -> (u8, Option<String>) {
+    match (status.code(), status.signal()) {
+        (Some(0), _) => (exit::OK, None),
+        (Some(code), _) => (
+            code.clamp(1, 255) as u8,
+            Some(format!("{name} exited with code {code}")),
+        ),
+        (None, Some(signal)) => (
+            exit::PEER,
+            Some(format!("{name} was killed by signal {signal}")),
+        ),
+        (None, None) => (exit::PEER, Some(format!("{name} ended abnormally"))),
+    }
+}
+
 pub fn run(hil: &HilArgs, out: Option<&Path>) -> ExitCode {
     // Validate here first: a bad scenario is reported once, not by both children.
-    if let Err(e) = hil.load() {
+    let scenario = match hil.load() {
+        Ok((scenario, _, _)) => scenario,
+        Err(e) => return crate::bad_input(e),
+    };
+    let out_dir = out.map_or_else(
+        || PathBuf::from("out").join(format!("{}-hil", scenario.name)),
+        Path::to_path_buf,
+    );
+    if let Err(e) = check_output_folder(&out_dir) {
         return crate::bad_input(e);
     }
     armhil::timing::install_stop_handler();
@@ -69,17 +124,16 @@ pub fn run(hil: &HilArgs, out: Option<&Path>) -> ExitCode {
         }
         std::thread::sleep(Duration::from_millis(20));
     }
-    let plant_code = plant_status.and_then(|s| s.code()).unwrap_or(1);
-    let controller_code = controller_status.and_then(|s| s.code()).unwrap_or(1);
-    if controller_code != 0 {
-        eprintln!("armhil run: armhil-controller exited with code {controller_code}");
+    let (plant_code, plant_note) = outcome("armhil-plant", plant_status.expect("waited"));
+    let (controller_code, controller_note) =
+        outcome("armhil-controller", controller_status.expect("waited"));
+    for note in [controller_note, plant_note].into_iter().flatten() {
+        armhil::note!("armhil run: {note}");
     }
-    if plant_code != 0 {
-        eprintln!("armhil run: armhil-plant exited with code {plant_code}");
-    }
-    ExitCode::from(if plant_code == 0 && controller_code != 0 {
+    // The plant's verdict, unless the plant passed and its controller did not end well.
+    ExitCode::from(if plant_code == exit::OK && controller_code != exit::OK {
         exit::PEER
     } else {
-        plant_code as u8
+        plant_code
     })
 }

@@ -50,12 +50,12 @@ fn run_for<const N: usize>(
             out_dir.display()
         ));
     }
-    eprintln!("armhil sim: {name}: {}", scenario.description);
+    armhil::note!("armhil sim: {name}: {}", scenario.description);
     let duration = settings.duration_s;
     let mut last_print = Instant::now();
     let mut progress = |label: &str, t: f64| {
         if last_print.elapsed().as_secs_f64() >= 0.25 {
-            eprintln!("  {label}: t = {t:.2} / {duration:.2} s");
+            armhil::note!("  {label}: t = {t:.2} / {duration:.2} s");
             last_print = Instant::now();
         }
     };
@@ -119,19 +119,32 @@ fn run_for<const N: usize>(
         match sim::write_plots(out_dir, &record, ideal.as_ref()) {
             Ok(paths) => written.extend(paths),
             Err(e) => {
-                eprintln!("armhil sim: error: plots: {e}");
+                armhil::note!("armhil sim: error: plots: {e}");
                 return ExitCode::FAILURE;
             }
         }
     }
-    println!("{}", summary.table());
+    armhil::say!("{}", summary.table());
     for path in &written {
-        println!("wrote {}", path.display());
+        armhil::say!("wrote {}", path.display());
+    }
+    for (label, run) in std::iter::once(("plant", &summary.plant))
+        .chain(summary.ideal_model.iter().map(|i| ("ideal model", i)))
+    {
+        if run.diverged {
+            armhil::note!(
+                "armhil sim: DIVERGED: the {label}'s integration broke down ({} state resets, max |q| {:.3e} rad, max |qd| {:.3e} rad/s): these results are not physical",
+                run.faults.state_resets,
+                run.max_abs_q_rad.iter().fold(0.0_f64, |a, b| a.max(*b)),
+                run.max_abs_qd_rad_s.iter().fold(0.0_f64, |a, b| a.max(*b)),
+            );
+            return ExitCode::from(armhil::exit_code::DIVERGED);
+        }
     }
     ExitCode::SUCCESS
 }
 
 fn io_failure(path: &Path, e: std::io::Error) -> ExitCode {
-    eprintln!("armhil sim: error: {}: {e}", path.display());
+    armhil::note!("armhil sim: error: {}: {e}", path.display());
     ExitCode::FAILURE
 }

@@ -5,9 +5,11 @@
 //! ([`dynamics`]), and loaders that build a validated model from TOML or URDF ([`config`]).
 
 pub mod config;
+pub mod console;
 pub mod control;
 pub mod dynamics;
 pub mod eval;
+pub mod exit_code;
 pub mod ffi;
 pub mod friction;
 pub mod hil;

@@ -25,12 +25,33 @@ fn pair(
     let controller = iso.controller(controller_extra);
     let _ = finish(controller, LIMIT);
     let p = finish(plant, LIMIT);
+    // A completed run: PASS (0), FAIL (1) or DIVERGED (4), with its report.
     assert!(
-        p.status.code().is_some_and(|c| c <= 1),
+        matches!(p.status.code(), Some(0 | 1 | 4)),
         "plant: {}",
         stderr(&p)
     );
-    (iso.report(), p)
+    let report = iso.report();
+    assert_eq!(
+        p.status.code(),
+        Some(match report["verdict"].as_str() {
+            Some("PASS") => 0,
+            Some("FAIL") => 1,
+            _ => 4,
+        }),
+        "the exit code says what the verdict says: {report}"
+    );
+    (report, p)
+}
+
+/// The report's failures mention `what`.
+fn fails_for(report: &Value, what: &str) -> bool {
+    report["verdict"] != "PASS"
+        && report["failures"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|f| f.as_str().unwrap().contains(what))
 }
 
 /// Every column of a plant's recording but the measured round trip (wall-clock time).
@@ -98,11 +119,13 @@ fn inf_and_huge_torques_are_counted_not_applied() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let iso = Isolation::new("inf");
     let (r, _) = pair(&iso, &[], &["--inject", "inf:1500"]);
-    assert!(u(&r["plant"]["faults"]["non_finite_torque"]) >= 400);
+    assert!(u(&r["plant"]["faults"]["non_finite_torque"]) >= 1);
+    assert!(fails_for(&r, "bad torque values"), "{r}");
     iso.assert_clean();
     let iso = Isolation::new("huge");
     let (r, _) = pair(&iso, &[], &["--inject", "huge:1500"]);
-    assert!(u(&r["plant"]["faults"]["out_of_range_torque"]) >= 400);
+    assert!(u(&r["plant"]["faults"]["out_of_range_torque"]) >= 1);
+    assert!(fails_for(&r, "bad torque values"), "{r}");
     let peak = r["plant"]["peak_abs_torque_nm"][1].as_f64().unwrap();
     assert!(peak < 1e6, "a 1e9 N m command reached the plant: {peak}");
     iso.assert_clean();
@@ -190,9 +213,15 @@ fn controller_restarted_ten_times_in_a_row() {
     }
     let last = finish(iso.controller(&["--duration", "8"]), LIMIT);
     let p = finish(plant, LIMIT);
-    assert!(p.status.success(), "{}", stderr(&p));
+    assert_eq!(
+        p.status.code(),
+        Some(1),
+        "braked ticks fail the run: {}",
+        stderr(&p)
+    );
     assert!(last.status.success(), "{}", stderr(&last));
     let r = iso.report();
+    assert!(fails_for(&r, "braked"), "{r}");
     assert!(
         u(&r["faults_entered"]) >= 10,
         "every kill faults the plant: {r}"

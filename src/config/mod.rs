@@ -77,13 +77,34 @@ impl FieldError {
     }
 }
 
-/// Loads a robot description from a `.toml` (D-H table) or `.urdf` file and validates it.
-pub fn load_description(path: &Path) -> Result<RobotDescription, ConfigError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+/// The largest input file armhil reads (scenario, robot description, states file), bytes.
+pub const MAX_INPUT_FILE_BYTES: u64 = 64 << 20;
+
+/// Reads an input file as text: a regular file (not a device, FIFO or folder: `/dev/zero`
+/// would be read until memory runs out) of at most [`MAX_INPUT_FILE_BYTES`].
+pub fn read_input_file(path: &Path) -> Result<String, ConfigError> {
+    let read_error = |source| ConfigError::Read {
         file: path.to_path_buf(),
         source,
-    })?;
-    parse_description(&text, path)
+    };
+    let meta = std::fs::metadata(path).map_err(read_error)?;
+    if !meta.is_file() {
+        return Err(read_error(std::io::Error::other(
+            "not a regular file (a device, FIFO or folder)",
+        )));
+    }
+    if meta.len() > MAX_INPUT_FILE_BYTES {
+        return Err(read_error(std::io::Error::other(format!(
+            "{} bytes is larger than the {MAX_INPUT_FILE_BYTES} bytes an input file may have",
+            meta.len()
+        ))));
+    }
+    std::fs::read_to_string(path).map_err(read_error)
+}
+
+/// Loads a robot description from a `.toml` (D-H table) or `.urdf` file and validates it.
+pub fn load_description(path: &Path) -> Result<RobotDescription, ConfigError> {
+    parse_description(&read_input_file(path)?, path)
 }
 
 /// Parses description text; the format follows `path`'s extension (`.toml`, `.urdf` or

@@ -87,7 +87,7 @@ fn joint(index: usize, j: &JointToml) -> Result<(JointModel, LinkInertia, Placem
     validate::finite(&field("a"), j.a)?;
     validate::finite(&field("alpha_deg"), j.alpha_deg)?;
     validate::finite(&field("offset_deg"), j.offset_deg)?;
-    validate::positive(&field("mass"), j.mass)?;
+    validate::mass(&field("mass"), j.mass, false)?;
     let com = vector3(field("com"), &j.com)?;
     validate::all_finite(&field("com"), &j.com)?;
     let inertia = matrix3(field("inertia"), &j.inertia)?;
@@ -144,7 +144,7 @@ pub(super) fn parse(text: &str, file: &Path) -> Result<RobotDescription, ConfigE
         message: e.to_string(),
     })?;
     let gravity = vector3("gravity".into(), &raw.gravity)
-        .and_then(|g| validate::all_finite("gravity", &raw.gravity).map(|_| g))
+        .and_then(|g| validate::gravity("gravity", &raw.gravity).map(|_| g))
         .map_err(|e| e.in_file(file))?;
     let mut joints = Vec::new();
     let mut links = Vec::new();

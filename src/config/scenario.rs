@@ -397,10 +397,7 @@ pub const MAX_DELAY_SAMPLES: u32 = 100;
 impl Scenario {
     /// Loads and validates a scenario; `robot` is resolved relative to the file.
     pub fn load(path: &Path) -> Result<Scenario, ConfigError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
-            file: path.to_path_buf(),
-            source,
-        })?;
+        let text = super::read_input_file(path)?;
         let mut scenario = Scenario::parse(&text, path)?;
         if let Some(robot) = &scenario.robot {
             if robot.is_relative() {
@@ -429,9 +426,19 @@ impl Scenario {
         }
     }
 
-    fn validate(&self) -> Result<(), FieldError> {
+    /// Every range check of the scenario (run again after command-line overrides).
+    pub fn validate(&self) -> Result<(), FieldError> {
+        use validate::physical::{MAX_PERIODS, MAX_PERIOD_S, MIN_PERIOD_S};
+        validate::file_name("name", &self.name)?;
         validate::positive("duration_s", self.duration_s)?;
-        validate::positive("period_s", self.period_s)?;
+        validate::within("period_s", self.period_s, MIN_PERIOD_S, MAX_PERIOD_S, "s")?;
+        validate::within(
+            "duration_s",
+            self.duration_s,
+            0.0,
+            MAX_PERIODS * self.period_s,
+            "s (a billion periods)",
+        )?;
         let p = &self.plant;
         if p.substeps == 0 || p.substeps > 10_000 {
             return Err(FieldError::new(

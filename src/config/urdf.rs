@@ -61,7 +61,7 @@ fn link_inertia(link: &urdf_rs::Link) -> LinkInertia {
 fn check_link(link: &urdf_rs::Link) -> Result<(), FieldError> {
     let field = |name: &str| format!("link '{}'.inertial.{name}", link.name);
     let i = &link.inertial.inertia;
-    validate::non_negative(&field("mass"), link.inertial.mass.value)?;
+    validate::mass(&field("mass"), link.inertial.mass.value, true)?;
     validate::all_finite(&field("origin.xyz"), &link.inertial.origin.xyz.0)?;
     validate::all_finite(&field("origin.rpy"), &link.inertial.origin.rpy.0)?;
     let inertia = Matrix3::new(

@@ -34,6 +34,91 @@ pub(super) fn non_negative(field: &str, value: f64) -> Result<(), FieldError> {
     }
 }
 
+/// Bounds on what a robot arm can physically be; beyond them an input is a typo, not a robot
+/// (and its dynamics would overflow or divide by nothing).
+pub mod physical {
+    /// Heaviest link, kg.
+    pub const MAX_LINK_MASS_KG: f64 = 1e4;
+    /// Principal moments of a link's inertia, kg m².
+    pub const MIN_PRINCIPAL_INERTIA: f64 = 1e-12;
+    pub const MAX_PRINCIPAL_INERTIA: f64 = 1e4;
+    /// |gravity|, m/s² (Jupiter's is 25).
+    pub const MAX_GRAVITY: f64 = 100.0;
+    /// Control period, s: 10 µs to 100 ms.
+    pub const MIN_PERIOD_S: f64 = 1e-5;
+    pub const MAX_PERIOD_S: f64 = 0.1;
+    /// Periods in one run: a billion (11.6 days at 1 kHz).
+    pub const MAX_PERIODS: f64 = 1e9;
+}
+
+/// Within `[low, high]` (finite).
+pub(super) fn within(
+    field: &str,
+    value: f64,
+    low: f64,
+    high: f64,
+    unit: &str,
+) -> Result<(), FieldError> {
+    finite(field, value)?;
+    if (low..=high).contains(&value) {
+        Ok(())
+    } else {
+        Err(FieldError::new(
+            field,
+            value,
+            format!("must be {low:e} to {high:e} {unit} (physically absurd otherwise)"),
+        ))
+    }
+}
+
+/// A link mass: 0 (massless frame; only where `allow_zero`) or up to
+/// [`physical::MAX_LINK_MASS_KG`].
+pub(super) fn mass(field: &str, value: f64, allow_zero: bool) -> Result<(), FieldError> {
+    if allow_zero {
+        non_negative(field, value)?;
+    } else {
+        positive(field, value)?;
+    }
+    within(field, value, 0.0, physical::MAX_LINK_MASS_KG, "kg")
+}
+
+/// A gravity vector no stronger than [`physical::MAX_GRAVITY`].
+pub(super) fn gravity(field: &str, g: &[f64]) -> Result<(), FieldError> {
+    all_finite(field, g)?;
+    let norm = g.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if norm > physical::MAX_GRAVITY {
+        return Err(FieldError::new(
+            field,
+            g,
+            format!(
+                "|g| = {norm:e} m/s^2 must be at most {} m/s^2",
+                physical::MAX_GRAVITY
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// A name that becomes a folder name (`out/<name>`): 1 to 64 letters, digits, `_`, `-` or
+/// `.`, not starting with `.` (no `/`, no `..`: output never escapes its folder).
+pub(super) fn file_name(field: &str, name: &str) -> Result<(), FieldError> {
+    let ok = !name.is_empty()
+        && name.len() <= 64
+        && !name.starts_with('.')
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'));
+    if ok {
+        Ok(())
+    } else {
+        Err(FieldError::new(
+            field,
+            name,
+            "must be 1 to 64 letters, digits, '_', '-' or '.', not starting with '.' (it names the output folder)",
+        ))
+    }
+}
+
 /// Every element finite.
 pub(super) fn all_finite(field: &str, values: &[f64]) -> Result<(), FieldError> {
     if values.iter().all(|v| v.is_finite()) {
@@ -85,6 +170,21 @@ pub(super) fn inertia_tensor(field: &str, inertia: &Matrix3<f64>) -> Result<(), 
             format!(
                 "must be positive definite (principal moments {:?})",
                 moments.as_slice()
+            ),
+        ));
+    }
+    if moments
+        .iter()
+        .any(|&m| !(physical::MIN_PRINCIPAL_INERTIA..=physical::MAX_PRINCIPAL_INERTIA).contains(&m))
+    {
+        return Err(FieldError::new(
+            field,
+            rows,
+            format!(
+                "principal moments {:?} must be {:e} to {:e} kg m^2 (physically absurd otherwise)",
+                moments.as_slice(),
+                physical::MIN_PRINCIPAL_INERTIA,
+                physical::MAX_PRINCIPAL_INERTIA
             ),
         ));
     }

@@ -30,13 +30,16 @@ pub enum FaultInjection {
     /// answer. At least 3 of the 5 reach the plant's 4-deep queue with or before the answer,
     /// so the plant counts 3 to 5 stale torques per state.
     Flood { from: u64 },
+    /// From tick `from` on, after each answer also send a torque for the next seq, a state
+    /// the plant has not published yet (it must be counted as invalid, never applied).
+    FutureSeq { from: u64 },
 }
 
 impl std::str::FromStr for FaultInjection {
     type Err = String;
 
     /// `nan:TICK`, `inf:TICK`, `huge:TICK`, `old-seq:TICK`, `stall:TICK:MS`, `abort:TICK`,
-    /// `flood:TICK`.
+    /// `flood:TICK`, `future-seq:TICK`.
     fn from_str(s: &str) -> Result<Self, String> {
         let parts: Vec<&str> = s.split(':').collect();
         let number = |i: usize| -> Result<u64, String> {
@@ -57,9 +60,10 @@ impl std::str::FromStr for FaultInjection {
             },
             "abort" => FaultInjection::Abort { at: number(1)? },
             "flood" => FaultInjection::Flood { from: number(1)? },
+            "future-seq" => FaultInjection::FutureSeq { from: number(1)? },
             other => {
                 return Err(format!(
-                    "unknown fault {other:?} (nan, inf, huge, old-seq, stall, abort, flood)"
+                    "unknown fault {other:?} (nan, inf, huge, old-seq, stall, abort, flood, future-seq)"
                 ))
             }
         })
@@ -220,6 +224,13 @@ pub fn run_controller<C: Controller<JOINTS>>(
             }
         }
         endpoint.publish_torque(sample).map_err(HilError::Wire)?;
+        if matches!(options.inject, Some(FaultInjection::FutureSeq { from }) if state.seq >= from) {
+            let early = TorqueSample {
+                seq: sample.seq + 1,
+                ..sample
+            };
+            endpoint.publish_torque(early).map_err(HilError::Wire)?;
+        }
         answered += 1;
         last_seq = Some(state.seq);
         if state.flags & plant_flags::STOPPING != 0 {

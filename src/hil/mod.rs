@@ -5,12 +5,14 @@
 //! `[t_k, t_k + period)` and records the tick. The controller answers every state it sees.
 
 mod controller_loop;
+mod miss_tracker;
 mod plant_loop;
 mod report;
 
 pub use controller_loop::{run_controller, ControllerExit, ControllerRunOptions, FaultInjection};
-pub use plant_loop::{run_plant, PlantRunOptions, TickCounters};
-pub use report::{HilReport, LatencySummary};
+pub use miss_tracker::{MissEvent, MissTracker};
+pub use plant_loop::{run_plant, PlantRunOptions};
+pub use report::{HilReport, LatencySummary, StopReason, TickCounters, Verdict};
 
 /// Why a HIL process stopped early.
 #[derive(Debug, thiserror::Error)]

@@ -1,4 +1,6 @@
-//! The plant process's loop.
+//! The plant process's loop, in the shape of a robot's control node: handshake once, then per
+//! period wait for the tick, publish the state (write), take the torque (read), step the
+//! plant (update) and record; finish with the report.
 
 use std::path::{Path, PathBuf};
 
@@ -7,11 +9,12 @@ use crate::control::Controller;
 use crate::dynamics::JointVector;
 use crate::record::{Recorder, TickRecord};
 use crate::sim::{Row, SimSetup, SummaryAccumulator};
-use crate::timing::{self, monotonic_ns, RtOptions, TickWait};
-use crate::transport::{self, PeerState, PlantEndpoint};
+use crate::timing::{self, monotonic_ns, RtGuard, RtOptions, TickWait};
+use crate::transport::{self, PeerState, PlantEndpoint, TorqueWait};
 use crate::wire::{self, plant_flags, StateSample, ABI_VERSION, JOINTS};
 
-use super::report::{HilReport, LatencySet};
+use super::miss_tracker::{MissEvent, MissTracker};
+use super::report::{HilReport, LatencySet, StopReason, TickCounters};
 use super::HilError;
 
 /// What the plant process needs besides the scenario.
@@ -24,27 +27,92 @@ pub struct PlantRunOptions {
     pub hil: HilConfig,
 }
 
-/// Counters of one run, kept on the stack of the loop.
-#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
-pub struct TickCounters {
-    /// Ticks run (answered + missed).
-    pub ticks: u64,
-    /// Ticks whose torque arrived in time.
-    pub answered: u64,
-    pub missed: u64,
-    pub stale_torques: u64,
-    pub invalid_torques: u64,
-    pub overrun_ticks: u64,
-    pub faults_entered: u64,
-    pub faulted_ticks: u64,
-    pub resumed: u64,
-    pub controller_deaths_seen: u64,
-    pub interrupted: bool,
+/// Silence after which a lockstep plant asks whether its controller is still there, ns.
+const LOCKSTEP_CHECK_NS: u64 = 200_000_000;
+/// How often the handshake state is offered, ns.
+const HANDSHAKE_EVERY_NS: u64 = 20_000_000;
+
+/// The loop's clock, converted to ns once.
+#[derive(Clone, Copy, Debug)]
+struct LoopClock {
+    period_s: f64,
+    period_ns: u64,
+    deadline_ns: u64,
+    /// The last tick's index (`duration / period`).
+    steps: u64,
+    /// The first tick's deadline (CLOCK_MONOTONIC, ns).
+    start_ns: u64,
+    wait: TickWait,
+}
+
+impl LoopClock {
+    fn new(period_s: f64, steps: u64, hil: &HilConfig) -> Self {
+        LoopClock {
+            period_s,
+            period_ns: (period_s * 1e9).round() as u64,
+            deadline_ns: hil.deadline_us * 1000,
+            steps,
+            start_ns: 0,
+            wait: if hil.spin_us > 0 {
+                TickWait::SleepThenSpin {
+                    spin_ns: hil.spin_us * 1000,
+                }
+            } else {
+                TickWait::Sleep
+            },
+        }
+    }
+
+    /// First deadline: 2 ms ahead, on the millisecond grid plus the phase offset.
+    fn start(&mut self, phase_offset_us: u64) {
+        self.start_ns = (monotonic_ns() / 1_000_000 + 2) * 1_000_000 + phase_offset_us * 1000;
+    }
+
+    fn tick_deadline(&self, k: u64) -> u64 {
+        self.start_ns + k * self.period_ns
+    }
+
+    fn time(&self, k: u64) -> f64 {
+        k as f64 * self.period_s
+    }
+}
+
+/// One HIL run of the plant side.
+struct PlantLoop<'a> {
+    setup: SimSetup<JOINTS>,
+    options: &'a PlantRunOptions,
+    endpoint: PlantEndpoint,
+    recorder: Recorder<JOINTS>,
+    rt: RtGuard,
+    clock: LoopClock,
+    lockstep: bool,
+    base_flags: u32,
+    latency: LatencySet,
+    counters: TickCounters,
+    misses: MissTracker,
+    summary: SummaryAccumulator<JOINTS>,
+    last_torque: JointVector<JOINTS>,
+    /// Wall time of the ticks (first to last), s.
+    loop_wall_time_s: f64,
+}
+
+/// Runs the plant side of a HIL scenario; returns the report (also written to `out_dir`).
+pub fn run_plant(
+    setup: SimSetup<JOINTS>,
+    options: &PlantRunOptions,
+) -> Result<HilReport, HilError> {
+    let mut run = PlantLoop::open(setup, options)?;
+    if let Err(e) = run.handshake() {
+        run.abandon();
+        return Err(e);
+    }
+    run.run_ticks()?;
+    Ok(run.finish())
 }
 
 fn state_sample(
     seq: u64,
-    sim_time_s: f64,
+    t: f64,
     measured: &(JointVector<JOINTS>, JointVector<JOINTS>),
     flags: u32,
 ) -> StateSample {
@@ -52,308 +120,370 @@ fn state_sample(
         abi_version: ABI_VERSION,
         flags,
         seq,
-        sim_time_s,
+        sim_time_s: t,
         publish_time_ns: 0,
         q: measured.0.into(),
         qd: measured.1.into(),
     }
 }
 
-/// The recorded tick: the state at `t` and what the plant applies over the period (the
-/// sanitised command, or nothing while braked).
-fn tick_row(
-    setup: &SimSetup<JOINTS>,
-    t: f64,
-    command: &JointVector<JOINTS>,
-    faulted: bool,
-) -> Row<JOINTS> {
-    let state = setup.plant.state();
-    Row {
-        t,
-        q: state.q,
-        qd: state.qd,
-        tau: if faulted {
-            JointVector::zeros()
-        } else {
-            setup.plant.sanitized_preview(command)
-        },
-        desired: setup.controller.desired(t),
-    }
-}
-
-/// One period: braked while faulted, else stepped with `command`.
-fn step(setup: &mut SimSetup<JOINTS>, command: &JointVector<JOINTS>, faulted: bool) {
-    if faulted {
-        setup.plant.step_braked();
-    } else {
-        setup.plant.step(command);
-    }
-}
-
-/// Runs the plant side of a HIL scenario; returns the report (also written to `out_dir`).
-pub fn run_plant(
-    mut setup: SimSetup<JOINTS>,
-    options: &PlantRunOptions,
-) -> Result<HilReport, HilError> {
-    let hil = &options.hil;
-    let io = |path: &Path| {
-        let path = path.to_path_buf();
-        move |source| HilError::Io { path, source }
-    };
-    std::fs::create_dir_all(&options.out_dir).map_err(io(&options.out_dir))?;
-    if setup.settings.delay_samples != 0 || setup.settings.continuous {
-        eprintln!("armhil-plant: note: the scenario's delay_samples/continuous apply to `armhil sim` only; over the wire the delay is what the transport takes");
-    }
-    let period_s = setup.settings.period_s;
-    let period_ns = (period_s * 1e9).round() as u64;
-    let steps = setup.settings.steps() as u64;
-    let with_reference = setup.controller.desired(0.0).is_some();
-    let csv = options.out_dir.join("trajectory.csv");
-    let comment = format!(
-        "armhil-plant {} ({:?}, prefix {}): tau = torque held over [t, t + period); e = q_des - q; rtt_us = state publish to torque receive",
-        setup.name, hil.mode, options.prefix
-    );
-    // The endpoint first: a refused second plant must not touch the first one's recording.
-    let endpoint = PlantEndpoint::open(&options.domain, &options.prefix)?;
-    let mut recorder =
-        Recorder::<JOINTS>::start(&csv, &comment, with_reference).map_err(io(&csv))?;
-    // After the recorder thread exists: it must not inherit the plant's CPU and priority.
-    let rt = timing::apply_rt_or_warn(
-        "armhil-plant",
-        &RtOptions {
-            cpu: hil.plant_cpu,
-            fifo_priority: hil.plant_priority,
-            lock_memory: hil.lock_memory,
-            cpu_dma_latency_zero: hil.cpu_dma_latency,
-        },
-    );
-    let mut latency = LatencySet::new();
-    let mut counters = TickCounters::default();
-    let lockstep = hil.mode == HilMode::Lockstep;
-    let base_flags = plant_flags::RUNNING | if lockstep { plant_flags::LOCKSTEP } else { 0 };
-
-    // Handshake: offer state 0 until a controller answers it (either side may start first).
-    let started = monotonic_ns();
-    let mut first_answer = None;
-    while first_answer.is_none() {
-        if timing::stop_requested() {
-            counters.interrupted = true;
-            break;
+impl<'a> PlantLoop<'a> {
+    /// Opens the endpoint (first: a refused second plant must not touch the first one's
+    /// recording), the recorder, then the RT settings (after the recorder thread exists: it
+    /// must not inherit the plant's CPU and priority).
+    fn open(setup: SimSetup<JOINTS>, options: &'a PlantRunOptions) -> Result<Self, HilError> {
+        let hil = &options.hil;
+        std::fs::create_dir_all(&options.out_dir).map_err(io(&options.out_dir))?;
+        if setup.settings.delay_samples != 0 || setup.settings.continuous {
+            crate::note!("armhil-plant: note: the scenario's delay_samples/continuous apply to `armhil sim` only; over the wire the delay is what the transport takes");
         }
-        if monotonic_ns() - started > hil.startup_timeout_ms * 1_000_000 {
-            let _ = recorder.finish();
-            let _ = std::fs::remove_file(&csv);
-            return Err(HilError::NoController {
-                prefix: options.prefix.clone(),
-                timeout_ms: hil.startup_timeout_ms,
-            });
-        }
-        let sample = state_sample(
-            0,
-            0.0,
-            setup.plant.measured(),
-            base_flags | plant_flags::HANDSHAKE,
+        let clock = LoopClock::new(setup.settings.period_s, setup.settings.steps() as u64, hil);
+        let csv = options.out_dir.join("trajectory.csv");
+        let comment = format!(
+            "armhil-plant {} ({:?}, prefix {}): tau = torque held over [t, t + period); e = q_des - q; rtt_us = state publish to torque receive",
+            setup.name, hil.mode, options.prefix
         );
-        let published = endpoint.publish_state(sample).map_err(HilError::Wire)?;
-        let wait = endpoint.wait_torque(0, published + 20_000_000, hil.busy_poll);
-        first_answer = wait.torque;
+        let endpoint = PlantEndpoint::open(&options.domain, &options.prefix)?;
+        let with_reference = setup.controller.desired(0.0).is_some();
+        let recorder =
+            Recorder::<JOINTS>::start(&csv, &comment, with_reference).map_err(io(&csv))?;
+        let rt = timing::apply_rt_or_warn(
+            "armhil-plant",
+            &RtOptions {
+                cpu: hil.plant_cpu,
+                fifo_priority: hil.plant_priority,
+                lock_memory: hil.lock_memory,
+                cpu_dma_latency_zero: hil.cpu_dma_latency,
+            },
+        );
+        let lockstep = hil.mode == HilMode::Lockstep;
+        Ok(PlantLoop {
+            setup,
+            options,
+            endpoint,
+            recorder,
+            rt,
+            clock,
+            lockstep,
+            base_flags: plant_flags::RUNNING | if lockstep { plant_flags::LOCKSTEP } else { 0 },
+            latency: LatencySet::new(),
+            counters: TickCounters::default(),
+            misses: MissTracker::new(hil.max_consecutive_misses, hil.resume_after_fault),
+            summary: SummaryAccumulator::new(),
+            last_torque: JointVector::zeros(),
+            loop_wall_time_s: 0.0,
+        })
     }
 
-    let tick_wait = if hil.spin_us > 0 {
-        TickWait::SleepThenSpin {
-            spin_ns: hil.spin_us * 1000,
-        }
-    } else {
-        TickWait::Sleep
-    };
-    // First deadline: 2 ms ahead, on the millisecond grid plus the phase offset.
-    let now = monotonic_ns();
-    let start_ns = (now / 1_000_000 + 2) * 1_000_000 + hil.phase_offset_us * 1000;
-    let mut last_torque = JointVector::<JOINTS>::zeros();
-    let mut consecutive_misses = 0u32;
-    let mut faulted = false;
-    let mut summary = SummaryAccumulator::<JOINTS>::new();
-    let status_every = (hil.status_interval_s / period_s).round() as u64;
-    let mut k = 0u64;
-    let loop_started = monotonic_ns();
-    let interrupted_check: &dyn Fn() -> bool = &timing::stop_requested;
-    while k <= steps && !counters.interrupted {
-        if !lockstep {
-            let deadline = start_ns + k * period_ns;
-            let woke = timing::wait_until(deadline, tick_wait, interrupted_check);
-            latency
-                .wake_lateness
-                .record_ns(woke.saturating_sub(deadline));
-            // Overrun: integrate the ticks we slept through with the held torque, as misses.
-            let behind = woke.saturating_sub(deadline) / period_ns;
-            for _ in 0..behind.min(steps - k) {
-                counters.overrun_ticks += 1;
-                counters.missed += 1;
-                counters.ticks += 1;
-                let t_skipped = k as f64 * period_s;
-                let row = tick_row(&setup, t_skipped, &last_torque, faulted);
-                recorder.record(TickRecord {
-                    row,
-                    round_trip_us: f64::NAN,
-                    missed: true,
-                    faulted,
+    /// Offers state 0 with the HANDSHAKE flag until a controller answers it (either side may
+    /// start first); what the controller sent meanwhile is discarded.
+    fn handshake(&mut self) -> Result<(), HilError> {
+        let hil = &self.options.hil;
+        let started = monotonic_ns();
+        loop {
+            if timing::stop_requested() {
+                self.counters.stop(StopReason::Signal);
+                return Ok(());
+            }
+            if monotonic_ns() - started > hil.startup_timeout_ms * 1_000_000 {
+                return Err(HilError::NoController {
+                    prefix: self.options.prefix.clone(),
+                    timeout_ms: hil.startup_timeout_ms,
                 });
-                summary.add(&row);
-                step(&mut setup, &last_torque, faulted);
-                k += 1;
+            }
+            let flags = self.base_flags | plant_flags::HANDSHAKE;
+            let published = self.publish(0, flags)?;
+            let wait = self
+                .endpoint
+                .wait_torque(0, published + HANDSHAKE_EVERY_NS, hil.busy_poll);
+            if wait.torque.is_some() {
+                self.endpoint.discard_queued_torques(0);
+                return Ok(());
             }
         }
-        if timing::stop_requested() {
-            counters.interrupted = true;
+    }
+
+    fn publish(&self, k: u64, flags: u32) -> Result<u64, HilError> {
+        let sample = state_sample(k, self.clock.time(k), self.setup.plant.measured(), flags);
+        self.endpoint.publish_state(sample).map_err(HilError::Wire)
+    }
+
+    /// The periods of the run, `t = 0 ..= duration`.
+    fn run_ticks(&mut self) -> Result<(), HilError> {
+        self.clock.start(self.options.hil.phase_offset_us);
+        let loop_started = monotonic_ns();
+        let mut k = 0u64;
+        while k <= self.clock.steps && self.counters.stop_reason.is_none() {
+            if !self.lockstep {
+                k = self.wait_for_tick(k);
+            }
+            if timing::stop_requested() {
+                self.counters.stop(StopReason::Signal);
+            }
+            let last = k == self.clock.steps || self.counters.stop_reason.is_some();
+            self.tick(k, last)?;
+            self.status_line(k);
+            if last {
+                break;
+            }
+            k += 1;
         }
-        let t = k as f64 * period_s;
-        let last = k == steps || counters.interrupted;
-        let mut flags = base_flags;
-        if faulted {
+        if let Some(reason) = self.counters.stop_reason {
+            crate::note!(
+                "armhil-plant: stopped ({}) at t = {:.3} s; flushing the recording",
+                reason.text(timing::stop_signal()),
+                self.clock.time(k)
+            );
+            let _ = self.publish(k, self.base_flags | plant_flags::STOPPING);
+        }
+        self.loop_wall_time_s = (monotonic_ns() - loop_started) as f64 / 1e9;
+        Ok(())
+    }
+
+    /// Sleeps until tick `k`'s deadline. Ticks the plant slept through (an overrun: the host
+    /// stalled it) are integrated with the held torque and recorded as misses; they count
+    /// toward the fault like any miss, and a stall past the threshold brakes at once. Returns
+    /// the tick to run now.
+    fn catch_up(&mut self, k: u64, woke_ns: u64) -> u64 {
+        let deadline = self.clock.tick_deadline(k);
+        let behind =
+            (woke_ns.saturating_sub(deadline) / self.clock.period_ns).min(self.clock.steps - k);
+        if behind == 0 {
+            return k;
+        }
+        if self.misses.missed_many(behind) == MissEvent::Faulted {
+            self.enter_fault(k, "the plant slept through", behind);
+        }
+        let mut k = k;
+        for _ in 0..behind {
+            self.counters.overrun_ticks += 1;
+            self.counters.missed += 1;
+            self.counters.ticks += 1;
+            let applied = self.last_torque;
+            self.record_tick(k, &applied, true, f64::NAN);
+            self.step(&applied);
+            k += 1;
+        }
+        k
+    }
+
+    fn wait_for_tick(&mut self, k: u64) -> u64 {
+        let deadline = self.clock.tick_deadline(k);
+        let woke = timing::wait_until(deadline, self.clock.wait, &timing::stop_requested);
+        self.latency
+            .wake_lateness
+            .record_ns(woke.saturating_sub(deadline));
+        self.catch_up(k, woke)
+    }
+
+    /// One period: publish state k, take its torque, record, step.
+    fn tick(&mut self, k: u64, last: bool) -> Result<(), HilError> {
+        let mut flags = self.base_flags;
+        if self.misses.faulted() {
             flags |= plant_flags::FAULTED;
         }
         if last {
             flags |= plant_flags::STOPPING;
         }
-        let published = endpoint
-            .publish_state(state_sample(k, t, setup.plant.measured(), flags))
-            .map_err(HilError::Wire)?;
-        let wait = if lockstep {
-            let mut w;
-            loop {
-                w = endpoint.wait_torque(k, monotonic_ns() + 200_000_000, hil.busy_poll);
-                if w.torque.is_some() || timing::stop_requested() {
-                    break;
-                }
-                // Slow path (no torque for 200 ms): is the controller still there?
-                if transport::peer_state(
-                    &options.domain,
-                    &wire::controller_node_name(&options.prefix),
-                ) != PeerState::Alive
-                {
-                    counters.controller_deaths_seen += 1;
-                    endpoint.cleanup_dead_nodes();
-                    eprintln!("armhil-plant: controller on prefix {:?} is gone; stopping the lockstep run at t = {t} s", options.prefix);
-                    counters.interrupted = true;
-                    break;
-                }
-                let _ = endpoint.publish_state(state_sample(k, t, setup.plant.measured(), flags));
-            }
-            w
+        let (stale, invalid) = self.endpoint.discard_queued_torques(k);
+        self.counters.stale_torques += stale;
+        self.counters.invalid_torques += invalid;
+        let published = self.publish(k, flags)?;
+        let wait = if self.lockstep {
+            self.wait_lockstep(k, flags)?
         } else {
-            endpoint.wait_torque(k, published + hil.deadline_us * 1000, hil.busy_poll)
+            let deadline = published + self.clock.deadline_ns;
+            self.endpoint
+                .wait_torque(k, deadline, self.options.hil.busy_poll)
         };
-        counters.stale_torques += wait.stale;
-        counters.invalid_torques += wait.invalid;
+        self.counters.stale_torques += wait.stale;
+        self.counters.invalid_torques += wait.invalid;
         if wait.peer_dead {
-            counters.controller_deaths_seen += 1;
+            self.counters.controller_deaths_seen += 1;
         }
-        counters.ticks += 1;
+        self.counters.ticks += 1;
         let (applied, missed, rtt_us) = match wait.torque {
             Some((torque, received)) => {
-                counters.answered += 1;
-                consecutive_misses = 0;
-                latency
-                    .round_trip
-                    .record_ns(received.saturating_sub(published));
-                latency.controller_compute.record_ns(torque.compute_time_ns);
-                if faulted && hil.resume_after_fault {
-                    faulted = false;
-                    counters.resumed += 1;
-                    eprintln!("armhil-plant: controller answers again at t = {t:.3} s: resuming");
+                let rtt_ns = received.saturating_sub(published);
+                self.counters.answered += 1;
+                self.latency.round_trip.record_ns(rtt_ns);
+                self.latency
+                    .controller_compute
+                    .record_ns(torque.compute_time_ns);
+                if self.misses.answered() == MissEvent::Resumed {
+                    self.counters.resumed += 1;
+                    crate::note!(
+                        "armhil-plant: controller answers again at t = {:.3} s: resuming",
+                        self.clock.time(k)
+                    );
                 }
-                last_torque = JointVector::from(torque.tau);
-                (
-                    last_torque,
-                    false,
-                    (received.saturating_sub(published)) as f64 / 1e3,
-                )
+                self.last_torque = JointVector::from(torque.tau);
+                (self.last_torque, false, rtt_ns as f64 / 1e3)
             }
             None => {
-                counters.missed += 1;
-                consecutive_misses += 1;
-                if consecutive_misses == hil.max_consecutive_misses && !faulted {
-                    faulted = true;
-                    counters.faults_entered += 1;
-                    eprintln!(
-                        "armhil-plant: {} consecutive deadline misses at t = {t:.3} s: controller dead or stalled; braking (holding position)",
-                        consecutive_misses
+                self.counters.missed += 1;
+                if self.misses.missed() == MissEvent::Faulted {
+                    self.enter_fault(
+                        k,
+                        "consecutive deadline misses",
+                        u64::from(self.misses.consecutive()),
                     );
-                    // Off the hot path from here on (we are braked): clear what a dead peer left.
-                    endpoint.cleanup_dead_nodes();
                 }
-                let held = match hil.on_miss {
-                    MissPolicy::HoldLast => last_torque,
-                    MissPolicy::Zero => JointVector::<JOINTS>::zeros(),
+                let held = match self.options.hil.on_miss {
+                    MissPolicy::HoldLast => self.last_torque,
+                    MissPolicy::Zero => JointVector::zeros(),
                 };
                 (held, true, f64::NAN)
             }
         };
-        let row = tick_row(&setup, t, &applied, faulted);
-        if faulted {
-            counters.faulted_ticks += 1;
+        self.record_tick(k, &applied, missed, rtt_us);
+        if !last {
+            let before = monotonic_ns();
+            self.step(&applied);
+            self.latency.step_compute.record_ns(monotonic_ns() - before);
         }
-        recorder.record(TickRecord {
+        Ok(())
+    }
+
+    /// Lockstep: waits for torque k however long it takes, while the controller lives. After
+    /// 200 ms of silence it checks the controller's node: gone, the run ends; alive but its
+    /// answers carried another seq, the run ends too (waiting would deadlock: the controller
+    /// waits for the next state); otherwise state k is offered again.
+    fn wait_lockstep(&mut self, k: u64, flags: u32) -> Result<TorqueWait, HilError> {
+        let mut total = TorqueWait::default();
+        loop {
+            let w = self.endpoint.wait_torque(
+                k,
+                monotonic_ns() + LOCKSTEP_CHECK_NS,
+                self.options.hil.busy_poll,
+            );
+            total.stale += w.stale;
+            total.invalid += w.invalid;
+            total.peer_dead |= w.peer_dead;
+            if w.torque.is_some() || timing::stop_requested() {
+                total.torque = w.torque;
+                return Ok(total);
+            }
+            let t = self.clock.time(k);
+            let controller = wire::controller_node_name(&self.options.prefix);
+            if transport::peer_state(&self.options.domain, &controller) != PeerState::Alive {
+                self.counters.controller_deaths_seen += 1;
+                self.endpoint.cleanup_dead_nodes();
+                crate::note!("armhil-plant: controller on prefix {:?} is gone; stopping the lockstep run at t = {t} s", self.options.prefix);
+                self.counters.stop(StopReason::LockstepControllerGone);
+                return Ok(total);
+            }
+            if total.stale + total.invalid > 0 {
+                crate::note!(
+                    "armhil-plant: lockstep state {k} (t = {t} s) was answered only with other seqs ({} stale, {} invalid) for 200 ms; a lockstep controller answers each state with its seq: stopping the run",
+                    total.stale, total.invalid
+                );
+                self.counters.stop(StopReason::LockstepWrongSeq);
+                return Ok(total);
+            }
+            self.publish(k, flags)?;
+        }
+    }
+
+    fn enter_fault(&mut self, k: u64, why: &str, count: u64) {
+        self.counters.faults_entered += 1;
+        crate::note!(
+            "armhil-plant: {why} {count} ticks at t = {:.3} s: controller dead or stalled; braking (holding position)",
+            self.clock.time(k)
+        );
+        // Off the hot path from here on (we are braked): clear what a dead peer left.
+        self.endpoint.cleanup_dead_nodes();
+    }
+
+    /// Records tick k: the state at t_k and what the plant applies over the period (the
+    /// sanitised command, or nothing while braked).
+    fn record_tick(
+        &mut self,
+        k: u64,
+        command: &JointVector<JOINTS>,
+        missed: bool,
+        round_trip_us: f64,
+    ) {
+        let faulted = self.misses.faulted();
+        if faulted {
+            self.counters.faulted_ticks += 1;
+        }
+        let t = self.clock.time(k);
+        let state = self.setup.plant.state();
+        let row = Row {
+            t,
+            q: state.q,
+            qd: state.qd,
+            tau: if faulted {
+                JointVector::zeros()
+            } else {
+                self.setup.plant.sanitized_preview(command)
+            },
+            desired: self.setup.controller.desired(t),
+        };
+        self.summary.add(&row);
+        self.recorder.record(TickRecord {
             row,
-            round_trip_us: rtt_us,
+            round_trip_us,
             missed,
             faulted,
         });
-        summary.add(&row);
-        if !last {
-            let before = monotonic_ns();
-            step(&mut setup, &applied, faulted);
-            latency.step_compute.record_ns(monotonic_ns() - before);
+    }
+
+    /// One period: braked while faulted, else stepped with `command`.
+    fn step(&mut self, command: &JointVector<JOINTS>) {
+        if self.misses.faulted() {
+            self.setup.plant.step_braked();
+        } else {
+            self.setup.plant.step(command);
         }
-        if status_every > 0 && k > 0 && k.is_multiple_of(status_every) {
-            eprintln!(
-                "armhil-plant: t = {t:6.1} s  ticks {}  misses {}  rtt p99 {:.1} us  recorder drops {}",
-                counters.ticks,
-                counters.missed,
-                latency.round_trip.percentile_us(99.0),
-                recorder.dropped()
+    }
+
+    fn status_line(&self, k: u64) {
+        let every = (self.options.hil.status_interval_s / self.clock.period_s).round() as u64;
+        if every > 0 && k > 0 && k.is_multiple_of(every) {
+            crate::note!(
+                "armhil-plant: t = {:6.1} s  ticks {}  misses {}  rtt p99 {:.1} us  recorder drops {}",
+                self.clock.time(k),
+                self.counters.ticks,
+                self.counters.missed,
+                self.latency.round_trip.percentile_us(99.0),
+                self.recorder.dropped()
             );
         }
-        if last {
-            break;
-        }
-        k += 1;
     }
-    if counters.interrupted {
-        let why = match timing::stop_signal() {
-            0 => "the lockstep controller is gone".to_string(),
-            signal => format!("signal {signal}"),
-        };
-        eprintln!(
-            "armhil-plant: stopped ({why}) at t = {:.3} s; flushing the recording",
-            k as f64 * period_s
+
+    /// No run happened: the header-only recording goes.
+    fn abandon(self) {
+        let recording = self.recorder.finish();
+        let _ = std::fs::remove_file(recording.path);
+    }
+
+    /// Flushes the recording and writes the report (a full disk must not hide it: the report
+    /// is still printed, and the run fails).
+    fn finish(self) -> HilReport {
+        let recording = self.recorder.finish();
+        let plant_summary = self
+            .summary
+            .finish(self.setup.plant.faults(), self.setup.plant.friction_work());
+        let mut report = HilReport::new(
+            &self.setup.name,
+            &self.options.prefix,
+            &self.options.hil,
+            self.clock.period_s,
+            &self.counters,
+            &self.latency,
+            plant_summary,
+            recording,
+            self.rt,
+            self.loop_wall_time_s,
         );
-        let _ = endpoint.publish_state(state_sample(
-            k,
-            k as f64 * period_s,
-            setup.plant.measured(),
-            base_flags | plant_flags::STOPPING,
-        ));
+        report.write(&self.options.out_dir, &self.latency);
+        report
     }
-    let loop_wall_time_s = (monotonic_ns() - loop_started) as f64 / 1e9;
-    let recording = recorder.finish();
-    let plant_summary = summary.finish(setup.plant.faults(), setup.plant.friction_work());
-    let mut report = HilReport::new(
-        &setup.name,
-        &options.prefix,
-        hil,
-        period_s,
-        &counters,
-        &latency,
-        plant_summary,
-        recording,
-        rt,
-        loop_wall_time_s,
-    );
-    if let Err(e) = report.write(&options.out_dir, &latency) {
-        // A full disk must not hide the report: it is still printed, and the run fails.
-        report.output_error = Some(e.to_string());
-        report.passed = false;
-    }
-    Ok(report)
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> HilError {
+    let path = path.to_path_buf();
+    move |source| HilError::Io { path, source }
 }

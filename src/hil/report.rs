@@ -4,12 +4,68 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::plant_loop::TickCounters;
 use super::HilError;
 use crate::config::{HilConfig, HilMode};
 use crate::record::RecordingSummary;
 use crate::sim::RunSummary;
 use crate::timing::{table_header, LatencyHistogram, RtGuard};
+
+/// Why a run ended before its last tick.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StopReason {
+    /// SIGINT or SIGTERM.
+    Signal,
+    /// Lockstep: the controller's process is gone.
+    LockstepControllerGone,
+    /// Lockstep: the controller answered a state only with other seqs.
+    LockstepWrongSeq,
+}
+
+impl StopReason {
+    /// For the console, with the signal number when it was a signal.
+    pub fn text(self, signal: i32) -> String {
+        match self {
+            StopReason::Signal => format!("signal {signal}"),
+            StopReason::LockstepControllerGone => "the lockstep controller is gone".into(),
+            StopReason::LockstepWrongSeq => {
+                "the lockstep controller answered with another seq".into()
+            }
+        }
+    }
+}
+
+/// Counters of one run, kept on the stack of the loop.
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct TickCounters {
+    /// Ticks run (answered + missed).
+    pub ticks: u64,
+    /// Ticks whose torque arrived in time.
+    pub answered: u64,
+    pub missed: u64,
+    /// Torques for a state older than the one awaited (discarded).
+    pub stale_torques: u64,
+    /// Torques with a wrong ABI version or for a state not published yet (discarded).
+    pub invalid_torques: u64,
+    /// Ticks the plant slept through (host stall), integrated with the held torque.
+    pub overrun_ticks: u64,
+    pub faults_entered: u64,
+    /// Ticks braked (held at zero velocity) after a fault.
+    pub faulted_ticks: u64,
+    pub resumed: u64,
+    pub controller_deaths_seen: u64,
+    /// The run ended before its last tick.
+    pub interrupted: bool,
+    pub stop_reason: Option<StopReason>,
+}
+
+impl TickCounters {
+    /// Ends the run early (the first reason is kept).
+    pub fn stop(&mut self, reason: StopReason) {
+        self.interrupted = true;
+        self.stop_reason.get_or_insert(reason);
+    }
+}
 
 /// The four histograms of a run.
 #[derive(Clone, Debug)]
@@ -72,6 +128,29 @@ impl LatencySummary {
     }
 }
 
+/// The verdict of a run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "UPPERCASE")]
+pub enum Verdict {
+    /// Deadlines met, the plant stayed sane, the recording is complete.
+    Pass,
+    /// A check failed (the report's `failures` say which).
+    Fail,
+    /// The plant's integration broke down (`plant.diverged`).
+    Diverged,
+}
+
+impl Verdict {
+    /// The process exit code of [`crate::exit_code`].
+    pub fn exit_code(self) -> u8 {
+        match self {
+            Verdict::Pass => crate::exit_code::OK,
+            Verdict::Fail => crate::exit_code::FAILED,
+            Verdict::Diverged => crate::exit_code::DIVERGED,
+        }
+    }
+}
+
 /// Everything a HIL run reports (`report.json`).
 #[derive(Clone, Debug, Serialize)]
 pub struct HilReport {
@@ -86,7 +165,12 @@ pub struct HilReport {
     /// `answered / ticks`, %.
     pub compliance_percent: f64,
     pub required_compliance_percent: f64,
+    /// PASS only when `failures` is empty and the plant did not diverge.
+    pub verdict: Verdict,
+    /// `verdict == PASS`.
     pub passed: bool,
+    /// Every check the run failed, one line each.
+    pub failures: Vec<String>,
     pub recording_path: String,
     pub rows_written: u64,
     pub rows_dropped: u64,
@@ -122,7 +206,7 @@ impl HilReport {
         } else {
             0.0
         };
-        HilReport {
+        let mut report = HilReport {
             scenario: scenario.to_string(),
             prefix: prefix.to_string(),
             mode: hil.mode,
@@ -131,9 +215,9 @@ impl HilReport {
             counters: *c,
             compliance_percent: compliance,
             required_compliance_percent: hil.required_compliance_percent,
-            passed: compliance >= hil.required_compliance_percent
-                && !c.interrupted
-                && recording.error.is_none(),
+            verdict: Verdict::Fail,
+            passed: false,
+            failures: Vec::new(),
             recording_path: recording.path.display().to_string(),
             rows_written: recording.rows_written,
             rows_dropped: recording.rows_dropped,
@@ -149,7 +233,83 @@ impl HilReport {
             loop_wall_time_s,
             real_time_factor: c.ticks as f64 * period_s / loop_wall_time_s.max(1e-9),
             output_error: None,
+        };
+        report.judge();
+        report
+    }
+
+    /// Sets `failures`, `verdict` and `passed` from the fields (call again after changing
+    /// one): the verdict is never contradicted by a field of the report.
+    pub fn judge(&mut self) {
+        let c = &self.counters;
+        let f = &self.plant.faults;
+        let mut failures = Vec::new();
+        if self.compliance_percent < self.required_compliance_percent {
+            failures.push(format!(
+                "deadline compliance {:.3} % is below the required {:.1} %",
+                self.compliance_percent, self.required_compliance_percent
+            ));
         }
+        if c.interrupted {
+            failures.push(format!(
+                "the run was stopped early ({})",
+                c.stop_reason.map_or("interrupted".into(), |r| r
+                    .text(crate::timing::stop_signal()))
+            ));
+        }
+        let bad_torques = f.non_finite_torque + f.out_of_range_torque;
+        if bad_torques > 0 {
+            failures.push(format!(
+                "the controller sent {bad_torques} bad torque values ({} not finite, {} out of range); none was applied",
+                f.non_finite_torque, f.out_of_range_torque
+            ));
+        }
+        if c.invalid_torques > 0 {
+            failures.push(format!(
+                "{} invalid torque samples (wrong ABI version, or a seq of a state not yet published)",
+                c.invalid_torques
+            ));
+        }
+        if c.faulted_ticks > 0 {
+            failures.push(format!(
+                "the plant was braked for {} ticks after {} fault(s)",
+                c.faulted_ticks, c.faults_entered
+            ));
+        }
+        if self.plant.diverged {
+            failures.push(format!(
+                "the plant diverged: {} state resets, max |q| {:.3e} rad, max |qd| {:.3e} rad/s{}",
+                f.state_resets,
+                self.plant
+                    .max_abs_q_rad
+                    .iter()
+                    .fold(0.0_f64, |a, b| a.max(*b)),
+                self.plant
+                    .max_abs_qd_rad_s
+                    .iter()
+                    .fold(0.0_f64, |a, b| a.max(*b)),
+                if self.plant.state_finite {
+                    ""
+                } else {
+                    ", a state that was not finite"
+                }
+            ));
+        }
+        if let Some(e) = &self.recording_error {
+            failures.push(format!("recording failed: {e}"));
+        }
+        if let Some(e) = &self.output_error {
+            failures.push(format!("report files failed: {e}"));
+        }
+        self.verdict = if self.plant.diverged {
+            Verdict::Diverged
+        } else if failures.is_empty() {
+            Verdict::Pass
+        } else {
+            Verdict::Fail
+        };
+        self.passed = self.verdict == Verdict::Pass;
+        self.failures = failures;
     }
 
     /// The report as printed at the end of a run.
@@ -164,13 +324,12 @@ impl HilReport {
                 self.deadline_us
             ),
             format!(
-                "ticks {}  answered in time {}  missed {}  compliance {:.3} % (required {:.1} %): {}",
+                "ticks {}  answered in time {}  missed {}  compliance {:.3} % (required {:.1} %)",
                 self.counters.ticks,
                 self.counters.answered,
                 self.counters.missed,
                 self.compliance_percent,
                 self.required_compliance_percent,
-                if self.passed { "PASS" } else { "FAIL" }
             ),
             format!(
                 "stale torques {}  invalid torques {}  overrun ticks {}  faults {} ({} ticks braked, {} resumed)  controller deaths seen {}",
@@ -185,6 +344,16 @@ impl HilReport {
             table_header(),
         ];
         lines.extend(self.latency.iter().map(|l| l.row.clone()));
+        let f = &self.plant.faults;
+        lines.push(format!(
+            "plant: state resets {}  non-finite torques {}  out-of-range torques {}  max |q| {:.3e} rad  max |qd| {:.3e} rad/s  state finite {}",
+            f.state_resets,
+            f.non_finite_torque,
+            f.out_of_range_torque,
+            self.plant.max_abs_q_rad.iter().fold(0.0_f64, |a, b| a.max(*b)),
+            self.plant.max_abs_qd_rad_s.iter().fold(0.0_f64, |a, b| a.max(*b)),
+            self.plant.state_finite
+        ));
         if let Some(e) = &self.plant.max_abs_error_after_0p5s_rad {
             lines.push(format!(
                 "max |e| after 0.5 s [rad]: {}",
@@ -226,21 +395,41 @@ impl HilReport {
                 self.rt_warnings.join("; ")
             ));
         }
+        lines.push(match self.verdict {
+            Verdict::Pass => "verdict: PASS (deadlines met, plant sane, recording complete)".into(),
+            v => format!(
+                "verdict: {}: {}",
+                if v == Verdict::Diverged {
+                    "DIVERGED"
+                } else {
+                    "FAIL"
+                },
+                self.failures.join("; ")
+            ),
+        });
         lines.join("\n")
     }
 
-    /// Writes report.json, one .hgrm per histogram and latency.png into `dir`.
-    pub(super) fn write(&self, dir: &Path, latency: &LatencySet) -> Result<(), HilError> {
-        let io = |path: &Path, source| HilError::Io {
-            path: path.to_path_buf(),
-            source,
-        };
+    /// Writes one .hgrm per histogram, latency.png, then report.json into `dir`. A file that
+    /// cannot be written fails the run (`output_error`), and report.json, written last, says
+    /// so when it can be written at all.
+    pub(super) fn write(&mut self, dir: &Path, latency: &LatencySet) {
+        if let Err(e) = Self::write_histograms(dir, latency) {
+            self.output_error = Some(e.to_string());
+            self.judge();
+        }
         let json_path = dir.join("report.json");
         let json = serde_json::to_string_pretty(self).expect("report serialises");
-        std::fs::write(&json_path, json + "\n").map_err(|e| io(&json_path, e))?;
+        if let Err(e) = std::fs::write(&json_path, json + "\n") {
+            self.output_error = Some(format!("{}: {e}", json_path.display()));
+            self.judge();
+        }
+    }
+
+    fn write_histograms(dir: &Path, latency: &LatencySet) -> Result<(), HilError> {
         for h in latency.all() {
             let path = dir.join(format!("{}.hgrm", h.name));
-            std::fs::write(&path, h.to_hgrm()).map_err(|e| io(&path, e))?;
+            std::fs::write(&path, h.to_hgrm()).map_err(|source| HilError::Io { path, source })?;
         }
         let png = dir.join("latency.png");
         crate::timing::plot_percentiles(&png, "HIL latency distribution", &latency.all()).map_err(

@@ -9,6 +9,11 @@ use crate::plant::FaultCounters;
 /// transient from rest).
 pub const ERROR_WINDOW_START_S: f64 = 0.5;
 
+/// A joint position beyond this is a diverged integration, not motion, rad.
+pub const DIVERGED_Q_RAD: f64 = 1e4;
+/// A joint velocity beyond this is a diverged integration, not motion, rad/s.
+pub const DIVERGED_QD_RAD_S: f64 = 1e5;
+
 /// Figures of one run.
 #[derive(Clone, Debug, Serialize)]
 pub struct RunSummary {
@@ -22,6 +27,15 @@ pub struct RunSummary {
     pub friction_energy_j: Vec<f64>,
     pub final_q: Vec<f64>,
     pub final_qd: Vec<f64>,
+    /// Per joint max |q| and |qd| over the run (rad, rad/s).
+    pub max_abs_q_rad: Vec<f64>,
+    pub max_abs_qd_rad_s: Vec<f64>,
+    /// Every recorded state was finite.
+    pub state_finite: bool,
+    /// The plant's integration broke down: a state that was not finite, one beyond
+    /// [`DIVERGED_Q_RAD`] or [`DIVERGED_QD_RAD_S`], or a step the plant had to undo
+    /// (`faults.state_resets`). Such a run is never a pass.
+    pub diverged: bool,
     pub faults: FaultCounters,
 }
 
@@ -43,6 +57,9 @@ pub struct SummaryAccumulator<const N: usize> {
     sum_sq_error: [f64; N],
     window_rows: u64,
     peak_torque: [f64; N],
+    max_abs_q: [f64; N],
+    max_abs_qd: [f64; N],
+    state_finite: bool,
     last: Option<Row<N>>,
 }
 
@@ -60,6 +77,9 @@ impl<const N: usize> SummaryAccumulator<N> {
             sum_sq_error: [0.0; N],
             window_rows: 0,
             peak_torque: [0.0; N],
+            max_abs_q: [0.0; N],
+            max_abs_qd: [0.0; N],
+            state_finite: true,
             last: None,
         }
     }
@@ -69,6 +89,9 @@ impl<const N: usize> SummaryAccumulator<N> {
         self.has_reference.get_or_insert(row.desired.is_some());
         for i in 0..N {
             self.peak_torque[i] = self.peak_torque[i].max(row.tau[i].abs());
+            self.max_abs_q[i] = self.max_abs_q[i].max(row.q[i].abs());
+            self.max_abs_qd[i] = self.max_abs_qd[i].max(row.qd[i].abs());
+            self.state_finite &= row.q[i].is_finite() && row.qd[i].is_finite();
         }
         if let Some(d) = &row.desired {
             if row.t >= ERROR_WINDOW_START_S - 1e-12 {
@@ -89,6 +112,10 @@ impl<const N: usize> SummaryAccumulator<N> {
         friction_work: &crate::dynamics::JointVector<N>,
     ) -> RunSummary {
         let errors = self.has_reference == Some(true) && self.window_rows > 0;
+        let diverged = !self.state_finite
+            || faults.state_resets > 0
+            || self.max_abs_q.iter().any(|q| *q > DIVERGED_Q_RAD)
+            || self.max_abs_qd.iter().any(|qd| *qd > DIVERGED_QD_RAD_S);
         RunSummary {
             max_abs_error_after_0p5s_rad: errors.then(|| self.max_abs_error.to_vec()),
             rms_error_after_0p5s_rad: errors.then(|| {
@@ -101,6 +128,10 @@ impl<const N: usize> SummaryAccumulator<N> {
             friction_energy_j: friction_work.as_slice().to_vec(),
             final_q: self.last.map_or(vec![], |r| r.q.as_slice().to_vec()),
             final_qd: self.last.map_or(vec![], |r| r.qd.as_slice().to_vec()),
+            max_abs_q_rad: self.max_abs_q.to_vec(),
+            max_abs_qd_rad_s: self.max_abs_qd.to_vec(),
+            state_finite: self.state_finite,
+            diverged,
             faults: *faults,
         }
     }

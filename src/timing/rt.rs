@@ -100,7 +100,7 @@ pub fn apply(options: &RtOptions) -> RtGuard {
 pub fn apply_or_warn(tool: &str, options: &RtOptions) -> RtGuard {
     let guard = apply(options);
     for w in &guard.warnings {
-        eprintln!("{tool}: warning: {w} (continuing without it)");
+        crate::note!("{tool}: warning: {w} (continuing without it)");
     }
     guard
 }

@@ -459,6 +459,22 @@ impl PlantEndpoint {
         result
     }
 
+    /// Takes every torque already queued before state `next_seq` is published: none of
+    /// them can answer it. Returns (stale: seq below `next_seq`, invalid: a wrong ABI
+    /// version, or a seq of a state that does not exist yet).
+    #[inline]
+    pub fn discard_queued_torques(&self, next_seq: u64) -> (u64, u64) {
+        let (mut stale, mut invalid) = (0, 0);
+        while let Ok(Some(sample)) = self.torque_subscriber.receive() {
+            if sample.abi_version != ABI_VERSION || sample.seq >= next_seq {
+                invalid += 1;
+            } else {
+                stale += 1;
+            }
+        }
+        (stale, invalid)
+    }
+
     /// Removes what dead peers left behind (slow: keep off the 1 kHz path).
     pub fn cleanup_dead_nodes(&self) -> u64 {
         self.node.try_cleanup_dead_nodes().cleanups

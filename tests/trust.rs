@@ -1,0 +1,451 @@
+//! A verdict you can trust (docs/reliability.md, "Verdict"): a stalled plant brakes, a
+//! diverged plant is never a pass, absurd inputs are refused at load, a lockstep run never
+//! deadlocks on a wrong answer, early torques are invalid, the children of `armhil run` die
+//! with it, and a closed console never stops a run.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use armhil::sim::read_trajectory_csv;
+use common::hil_process::{finish, stderr, Isolation, SERIAL};
+use serde_json::Value;
+
+const LIMIT: Duration = Duration::from_secs(90);
+
+fn u(v: &Value) -> u64 {
+    v.as_u64().unwrap_or_else(|| panic!("not a count: {v}"))
+}
+
+fn repo() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn armhil(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_armhil"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn signal(pid: u32, sig: libc::c_int) {
+    // SAFETY: kill(2) on a child of this test.
+    assert_eq!(unsafe { libc::kill(pid as libc::pid_t, sig) }, 0);
+}
+
+/// A scratch folder with `files` written into it.
+fn scratch(tag: &str, files: &[(&str, String)]) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("armhil-trust-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    for (name, text) in files {
+        std::fs::write(dir.join(name), text).unwrap();
+    }
+    dir
+}
+
+#[test]
+fn a_plant_stopped_for_half_a_second_brakes_at_once() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("sigstop");
+    let plant = iso.plant(&["--require", "0", "--duration", "4"]);
+    let controller = iso.controller(&["--duration", "4"]);
+    std::thread::sleep(Duration::from_millis(1500));
+    signal(plant.id(), libc::SIGSTOP);
+    std::thread::sleep(Duration::from_millis(500));
+    signal(plant.id(), libc::SIGCONT);
+    let p = finish(plant, LIMIT);
+    let _ = finish(controller, LIMIT);
+    assert_eq!(p.status.code(), Some(1), "{}", stderr(&p));
+    let r = iso.report();
+    assert!(u(&r["overrun_ticks"]) >= 400, "{r}");
+    assert!(u(&r["faults_entered"]) >= 1, "{r}");
+    assert!(r["failures"].to_string().contains("braked"), "{r}");
+    // Every tick slept through was braked (no motion, no torque), not integrated with the
+    // held torque: the arm never ran away.
+    let csv = read_trajectory_csv(&iso.out.join("trajectory.csv")).unwrap();
+    let (missed, faulted) = (
+        csv.column("missed").unwrap(),
+        csv.column("faulted").unwrap(),
+    );
+    let mut longest_braked_run = 0;
+    let mut run = 0;
+    for row in &csv.rows {
+        run = if row[missed] == 1.0 && row[faulted] == 1.0 {
+            run + 1
+        } else {
+            0
+        };
+        longest_braked_run = longest_braked_run.max(run);
+    }
+    assert!(
+        longest_braked_run >= 400,
+        "{longest_braked_run} braked misses in a row"
+    );
+    let max_qd = r["plant"]["max_abs_qd_rad_s"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .fold(0.0, f64::max);
+    assert!(
+        max_qd < 40.0,
+        "the arm ran away during the stall: |qd| {max_qd}"
+    );
+    iso.assert_clean();
+}
+
+/// A PD with equal joint-space gains: it diverges on the IRB 120's light wrist.
+fn diverging_scenario() -> String {
+    "name = \"pd_diverges\"\nduration_s = 1.0\n[controller]\nkind = \"pd_gravity\"\n\
+     kp = [400.0, 400.0, 400.0, 400.0, 400.0, 400.0]\nkd = [40.0, 40.0, 40.0, 40.0, 40.0, 40.0]\n\
+     trajectory = { kind = \"waypoints\", times_s = [0.0, 1.0], positions = [[0, 0, 0, 0, 0, 0], [0, 0, 0, 0, 0, 0]] }\n"
+        .to_string()
+}
+
+#[test]
+fn a_diverged_plant_is_never_a_pass() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = scratch("diverge", &[("pd.toml", diverging_scenario())]);
+    let scenario = dir.join("pd.toml");
+    // Offline.
+    let sim_out = dir.join("sim");
+    let out = armhil(&[
+        "sim",
+        scenario.to_str().unwrap(),
+        "--no-plots",
+        "--out",
+        sim_out.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(armhil::exit_code::DIVERGED as i32),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("DIVERGED"));
+    let summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(sim_out.join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["plant"]["diverged"], true);
+    // Over the wire, in lockstep, with compliance 100 %: still not a pass.
+    let iso = Isolation::new("diverge");
+    let plant = iso.plant(&[scenario.to_str().unwrap(), "--mode", "lockstep"]);
+    let controller = iso.controller(&[scenario.to_str().unwrap(), "--mode", "lockstep"]);
+    let p = finish(plant, LIMIT);
+    let _ = finish(controller, LIMIT);
+    assert_eq!(
+        p.status.code(),
+        Some(armhil::exit_code::DIVERGED as i32),
+        "{}",
+        stderr(&p)
+    );
+    let r = iso.report();
+    assert_eq!(r["compliance_percent"], 100.0);
+    assert_eq!(r["verdict"], "DIVERGED");
+    assert_eq!(r["passed"], false);
+    let text = String::from_utf8_lossy(&p.stdout);
+    assert!(
+        text.contains("verdict: DIVERGED") && !text.contains("PASS"),
+        "{text}"
+    );
+    assert!(text.contains("plant: state resets"), "{text}");
+    iso.assert_clean();
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn physically_absurd_inputs_are_refused_at_load() {
+    let robot = std::fs::read_to_string(repo().join("configs/irb120.toml")).unwrap();
+    let ctc = std::fs::read_to_string(repo().join("configs/scenarios/ctc_friction.toml")).unwrap();
+    let first_mass = robot
+        .lines()
+        .find(|l| l.trim_start().starts_with("mass"))
+        .unwrap()
+        .to_string();
+    let cases: Vec<(&str, String, String, &str)> = vec![
+        (
+            "mass",
+            robot.replacen(&first_mass, "mass = 1e30", 1),
+            ctc.clone(),
+            "mass",
+        ),
+        (
+            "gravity",
+            robot.replace(
+                "gravity = [0.0, 0.0, -9.807]",
+                "gravity = [0.0, 0.0, -1e300]",
+            ),
+            ctc.clone(),
+            "gravity",
+        ),
+        (
+            "period",
+            robot.clone(),
+            ctc.replace("duration_s = 2.0", "duration_s = 2.0\nperiod_s = 1.0"),
+            "period_s",
+        ),
+        (
+            "duration",
+            robot.clone(),
+            ctc.replace("duration_s = 2.0", "duration_s = 1e12"),
+            "duration_s",
+        ),
+        (
+            "name",
+            robot.clone(),
+            ctc.replace("name = \"ctc_friction\"", "name = \"../../x\""),
+            "name",
+        ),
+    ];
+    for (tag, robot_text, scenario_text, field) in cases {
+        let scenario_text = format!("robot = \"robot.toml\"\n{scenario_text}");
+        let dir = scratch(
+            tag,
+            &[("robot.toml", robot_text), ("s.toml", scenario_text)],
+        );
+        let out = armhil(&[
+            "sim",
+            dir.join("s.toml").to_str().unwrap(),
+            "--out",
+            dir.join("out").to_str().unwrap(),
+        ]);
+        let text = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{tag}: {text}");
+        assert!(text.contains(field), "{tag}: {text}");
+        assert!(!dir.join("out").exists(), "{tag}: something was written");
+        let _ = std::fs::remove_dir_all(dir);
+    }
+    // A link inertia of 1e-300 kg m^2 in a URDF.
+    let urdf = common::GENERAL_ARM_URDF.replace(
+        "ixx=\"0.00005\" ixy=\"0\" ixz=\"0\" iyy=\"0.00005\" iyz=\"0\" izz=\"0.00008\"",
+        "ixx=\"1e-300\" ixy=\"0\" ixz=\"0\" iyy=\"1e-300\" iyz=\"0\" izz=\"1e-300\"",
+    );
+    let err = armhil::config::parse_description(&urdf, Path::new("tiny.urdf")).unwrap_err();
+    assert!(
+        err.to_string().contains("inertia") && err.to_string().contains("absurd"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_device_is_not_read_as_an_input_file() {
+    let started = Instant::now();
+    for args in [
+        vec!["sim", "/dev/zero"],
+        vec![
+            "eval",
+            "--model",
+            "configs/irb120.toml",
+            "--states",
+            "/dev/zero",
+        ],
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_armhil"))
+            .args(&args)
+            .current_dir(repo())
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {text}");
+        assert!(text.contains("not a regular file"), "{args:?}: {text}");
+    }
+    assert!(started.elapsed() < LIMIT);
+}
+
+#[test]
+fn a_lockstep_answer_with_a_wrong_seq_ends_the_run_instead_of_deadlocking() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("lockwrong");
+    let plant = iso.plant(&["--mode", "lockstep"]);
+    let controller = iso.controller(&["--mode", "lockstep", "--inject", "old-seq:1000"]);
+    let p = finish(plant, LIMIT);
+    let _ = finish(controller, LIMIT);
+    assert_eq!(p.status.code(), Some(1), "{}", stderr(&p));
+    assert!(
+        stderr(&p).contains("answered only with other seqs"),
+        "{}",
+        stderr(&p)
+    );
+    let r = iso.report();
+    assert_eq!(r["stop_reason"], "lockstep_wrong_seq", "{r}");
+    assert_eq!(
+        u(&r["ticks"]),
+        1001,
+        "ticks 0..=1000, the last unanswered: {r}"
+    );
+    assert!(u(&r["stale_torques"]) >= 1, "{r}");
+    iso.assert_clean();
+}
+
+#[test]
+fn a_torque_for_a_state_not_yet_published_is_invalid() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("future");
+    let plant = iso.plant(&["--require", "0"]);
+    let controller = iso.controller(&["--inject", "future-seq:0"]);
+    let p = finish(plant, LIMIT);
+    let c = finish(controller, LIMIT);
+    let r = iso.report();
+    // The controller sent one early torque per state it answered; each is counted (the
+    // last may come after the plant's last look) and none is applied as an answer.
+    let said = stderr(&c);
+    let sent: u64 = said
+        .split("answered ")
+        .nth(1)
+        .and_then(|rest| rest.split_whitespace().next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("controller did not say how many it answered: {said}"));
+    let invalid = u(&r["invalid_torques"]);
+    assert!(
+        invalid + 1 >= sent && invalid <= sent,
+        "invalid {invalid}, sent {sent}: {r}"
+    );
+    assert!(u(&r["answered"]) <= sent, "{r}");
+    assert_eq!(
+        p.status.code(),
+        Some(1),
+        "invalid torques fail the run: {}",
+        stderr(&p)
+    );
+    assert!(r["failures"].to_string().contains("invalid torque"), "{r}");
+    iso.assert_clean();
+}
+
+/// Processes whose command line mentions `needle`.
+fn processes_with(needle: &str) -> Vec<u32> {
+    let mut found = Vec::new();
+    for entry in std::fs::read_dir("/proc").unwrap().flatten() {
+        let Ok(pid) = entry.file_name().to_string_lossy().parse::<u32>() else {
+            continue;
+        };
+        if let Ok(cmd) = std::fs::read(entry.path().join("cmdline")) {
+            if String::from_utf8_lossy(&cmd).contains(needle) {
+                found.push(pid);
+            }
+        }
+    }
+    found
+}
+
+#[test]
+fn the_children_of_armhil_run_stop_when_it_is_killed() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("orphans");
+    let mut run = Command::new(env!("CARGO_BIN_EXE_armhil"))
+        .args(["run", "--duration", "30"])
+        .args(iso.common_args(&[]))
+        .arg("--out")
+        .arg(&iso.out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    assert_eq!(
+        processes_with(&iso.domain).len(),
+        3,
+        "run, plant and controller"
+    );
+    run.kill().unwrap(); // SIGKILL: no chance to forward anything
+    let _ = run.wait();
+    let started = Instant::now();
+    while !processes_with(&iso.domain).is_empty() && started.elapsed() < Duration::from_secs(10) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    assert!(
+        processes_with(&iso.domain).is_empty(),
+        "children outlived armhil run"
+    );
+    // The plant stopped as on a signal: recording flushed, report written.
+    let r = iso.report();
+    assert_eq!(r["stop_reason"], "signal", "{r}");
+    assert_eq!(u(&r["rows_written"]), u(&r["ticks"]));
+    iso.assert_clean();
+}
+
+#[test]
+fn run_refuses_an_output_folder_it_cannot_write_at_once() {
+    let started = Instant::now();
+    let out = armhil(&[
+        "run",
+        "--no-rt",
+        "--prefix",
+        "trust-out",
+        "--domain",
+        "atrustout_",
+        "--out",
+        "/proc/armhil",
+    ]);
+    let text = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{text}");
+    assert!(
+        text.contains("/proc/armhil") && text.contains("cannot write"),
+        "{text}"
+    );
+    assert!(
+        started.elapsed() < Duration::from_secs(5),
+        "it waited for a plant"
+    );
+}
+
+#[test]
+fn a_killed_plant_is_named_by_run_with_its_signal() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("killedplant");
+    let mut run = Command::new(env!("CARGO_BIN_EXE_armhil"))
+        .args(["run", "--duration", "30"])
+        .args(iso.common_args(&[]))
+        .arg("--out")
+        .arg(&iso.out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    let plant = processes_with(&iso.domain)
+        .into_iter()
+        .find(|pid| {
+            std::fs::read(format!("/proc/{pid}/cmdline"))
+                .is_ok_and(|c| String::from_utf8_lossy(&c).contains("armhil-plant"))
+        })
+        .expect("the plant runs");
+    signal(plant, libc::SIGKILL);
+    let deadline = Instant::now() + LIMIT;
+    while run.try_wait().unwrap().is_none() && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let out = run.wait_with_output().unwrap();
+    let text = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(
+        out.status.code(),
+        Some(armhil::exit_code::PEER as i32),
+        "{text}"
+    );
+    assert!(
+        text.contains("armhil-plant was killed by signal 9"),
+        "{text}"
+    );
+    iso.assert_clean();
+}
+
+#[test]
+fn a_closed_console_never_stops_a_run() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("closedout");
+    let mut plant = iso.plant(&["--mode", "lockstep"]);
+    drop(plant.stdout.take()); // as `armhil-plant | head -0` would
+    drop(plant.stderr.take());
+    let controller = iso.controller(&["--mode", "lockstep"]);
+    let _ = finish(controller, LIMIT);
+    let p = finish(plant, LIMIT);
+    assert_eq!(
+        p.status.code(),
+        Some(0),
+        "the plant stopped on a closed console"
+    );
+    assert_eq!(u(&iso.report()["rows_written"]), 2001);
+    iso.assert_clean();
+}
