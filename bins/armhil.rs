@@ -31,7 +31,8 @@ enum Command {
     Run {
         #[command(flatten)]
         hil: hil_args::HilArgs,
-        /// Output folder; default out/<scenario>-hil.
+        /// Output folder (new or empty); default a new out/<scenario>-hil/<run id>/, with
+        /// out/<scenario>-hil/latest pointing to the newest complete run.
         #[arg(long)]
         out: Option<PathBuf>,
     },

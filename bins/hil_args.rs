@@ -204,5 +204,10 @@ impl HilArgs {
     }
 }
 
+/// Where runs of `scenario` go without `--out`: `out/<scenario>-hil/<run id>/`.
+pub fn default_out_parent(scenario: &Scenario) -> PathBuf {
+    PathBuf::from("out").join(format!("{}-hil", scenario.name))
+}
+
 /// The exit codes (one table for every binary: `armhil::exit_code`).
 pub use armhil::exit_code as exit;

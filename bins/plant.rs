@@ -28,7 +28,8 @@ Example:\n  armhil-plant --prefix demo --mode lockstep --out out/demo"
 struct Cli {
     #[command(flatten)]
     hil: HilArgs,
-    /// Output folder; default out/<scenario>-hil.
+    /// Output folder (new or empty); default a new out/<scenario>-hil/<run id>/, with
+    /// out/<scenario>-hil/latest pointing to the newest complete run.
     #[arg(long)]
     out: Option<PathBuf>,
 }
@@ -40,13 +41,11 @@ fn main() -> ExitCode {
         Ok(x) => x,
         Err(code) => return code,
     };
-    let out_dir = cli
-        .out
-        .unwrap_or_else(|| PathBuf::from("out").join(format!("{}-hil", scenario.name)));
     let options = armhil::hil::PlantRunOptions {
         domain: cli.hil.domain.clone(),
         prefix: cli.hil.prefix.clone(),
-        out_dir,
+        out_dir: cli.out.clone(),
+        out_parent: hil_args::default_out_parent(&scenario),
         hil: scenario.hil.clone(),
     };
     armhil::note!(
@@ -59,14 +58,19 @@ fn main() -> ExitCode {
     match armhil::hil::run_plant(setup, &options) {
         Ok(report) => {
             armhil::say!("{}", report.text());
-            armhil::say!("wrote {}", options.out_dir.display());
+            let folder = std::path::Path::new(&report.recording_path).parent();
+            armhil::say!(
+                "wrote {}",
+                folder.unwrap_or(std::path::Path::new(".")).display()
+            );
             ExitCode::from(report.verdict.exit_code())
         }
         Err(e) => {
             armhil::note!("armhil-plant: error: {e}");
             ExitCode::from(match e {
                 armhil::hil::HilError::NoController { .. } => exit::PEER,
-                armhil::hil::HilError::Io { .. } => 1,
+                armhil::hil::HilError::Io { .. }
+                | armhil::hil::HilError::InterruptedBeforeStart { .. } => exit::FAILED,
                 _ => exit::BAD_INPUT,
             })
         }

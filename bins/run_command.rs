@@ -82,11 +82,18 @@ pub fn run(hil: &HilArgs, out: Option<&Path>) -> ExitCode {
         Ok((scenario, _, _)) => scenario,
         Err(e) => return crate::bad_input(e),
     };
-    let out_dir = out.map_or_else(
-        || PathBuf::from("out").join(format!("{}-hil", scenario.name)),
+    // The plant takes its run folder; checked here first so that a bad --out is an error
+    // before anything starts.
+    if let Some(dir) = out {
+        if let Err(e) = armhil::record::check_usable(dir) {
+            return crate::bad_input(e);
+        }
+    }
+    let writable = out.map_or_else(
+        || crate::hil_args::default_out_parent(&scenario),
         Path::to_path_buf,
     );
-    if let Err(e) = check_output_folder(&out_dir) {
+    if let Err(e) = check_output_folder(&writable) {
         return crate::bad_input(e);
     }
     armhil::timing::install_stop_handler();

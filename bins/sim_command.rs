@@ -7,6 +7,10 @@ use std::time::Instant;
 use armhil::config::{ConfigError, RobotDescription, Scenario};
 use armhil::sim::{self, RunSummary, SimSetup, SimSummary};
 
+/// The most periods `armhil sim` runs: it keeps every row in memory (~0.3 kB each, twice with
+/// the ideal twin), so 2e6 periods is ~1.2 GB.
+const MAX_SIM_PERIODS: usize = 2_000_000;
+
 pub fn run(scenario_path: Option<&Path>, out: Option<&Path>, plots: bool) -> ExitCode {
     let (scenario, origin) = match armhil::config::load_scenario(scenario_path) {
         Ok(x) => x,
@@ -17,10 +21,8 @@ pub fn run(scenario_path: Option<&Path>, out: Option<&Path>, plots: bool) -> Exi
         Err(e) => return super::bad_input(e),
     };
     let dof = robot.dof();
-    let out_dir = out
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| PathBuf::from("out").join(&scenario.name));
-    armhil::with_dof!(dof, N => run_for::<N>(&scenario, robot, &origin, &out_dir, plots),
+    let out_parent = PathBuf::from("out").join(&scenario.name);
+    armhil::with_dof!(dof, N => run_for::<N>(&scenario, robot, &origin, (out, &out_parent), plots),
     else super::bad_input(ConfigError::Unsupported {
         file: origin.clone(),
         what: format!("{dof} joints (armhil handles 1 to 8)"),
@@ -31,7 +33,7 @@ fn run_for<const N: usize>(
     scenario: &Scenario,
     robot: RobotDescription,
     origin: &Path,
-    out_dir: &Path,
+    (out, out_parent): (Option<&Path>, &Path),
     plots: bool,
 ) -> ExitCode {
     let SimSetup {
@@ -44,12 +46,19 @@ fn run_for<const N: usize>(
         Ok(s) => s,
         Err(e) => return super::bad_input(e),
     };
-    if let Err(e) = std::fs::create_dir_all(out_dir) {
+    if settings.steps() > MAX_SIM_PERIODS {
         return super::bad_input(format!(
-            "{}: cannot create output folder: {e}",
-            out_dir.display()
+            "{}: duration_s / period_s = {} periods: `armhil sim` keeps a run in memory and takes at most {MAX_SIM_PERIODS}; for longer runs use `armhil-plant --mode lockstep` (it streams the recording to disk)",
+            origin.display(),
+            settings.steps()
         ));
     }
+    // A folder of its own (see armhil::record::RunFolder): no earlier run is overwritten.
+    let folder = match armhil::record::RunFolder::create(out, out_parent) {
+        Ok(f) => f,
+        Err(e) => return super::bad_input(e),
+    };
+    let out_dir = &folder.path().to_path_buf();
     armhil::note!("armhil sim: {name}: {}", scenario.description);
     let duration = settings.duration_s;
     let mut last_print = Instant::now();
@@ -127,6 +136,9 @@ fn run_for<const N: usize>(
     armhil::say!("{}", summary.table());
     for path in &written {
         armhil::say!("wrote {}", path.display());
+    }
+    if let Err(e) = folder.complete(&[]) {
+        return io_failure(out_dir, e);
     }
     for (label, run) in std::iter::once(("plant", &summary.plant))
         .chain(summary.ideal_model.iter().map(|i| ("ideal model", i)))

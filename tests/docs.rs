@@ -138,7 +138,7 @@ fn every_shell_block_runs_as_written() {
             };
             assert!(out.status.success(), "{}", say("the block failed"));
             let report: serde_json::Value = serde_json::from_str(
-                &std::fs::read_to_string(cwd.join("out/ctc_friction-hil/report.json"))
+                &std::fs::read_to_string(cwd.join("out/ctc_friction-hil/latest/report.json"))
                     .unwrap_or_else(|e| panic!("{}", say(&format!("no report: {e}")))),
             )
             .unwrap();

@@ -188,7 +188,9 @@ fn a_second_plant_on_the_same_prefix_is_refused() {
     let iso = Isolation::new("second");
     let first = iso.plant(&["--require", "0"]);
     std::thread::sleep(Duration::from_millis(500));
-    let second = finish(iso.plant(&["--require", "0"]), LIMIT);
+    let second_out = iso.out.join("second");
+    let second = finish(iso.plant_at(&second_out, &["--require", "0"]), LIMIT);
+    assert!(!second_out.exists(), "the refused plant left a folder");
     assert_eq!(second.status.code(), Some(2));
     assert!(
         stderr(&second).contains("another armhil-plant is already running"),

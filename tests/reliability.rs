@@ -245,10 +245,26 @@ fn plant_restarted_over_the_stale_memory_of_a_killed_run() {
     let _ = plant.wait();
     let c = finish(controller, LIMIT);
     assert_eq!(c.status.code(), Some(3), "{}", stderr(&c));
+    // What the killed run left is marked incomplete, never mistaken for a finished run, and
+    // no later run writes into it.
+    assert!(iso.out.join("RUNNING").is_file());
+    assert!(iso.out.join("trajectory.csv.partial").is_file());
+    assert!(!iso.out.join("trajectory.csv").exists() && !iso.out.join("report.json").exists());
+    let refused = finish(iso.plant(&["--require", "0"]), LIMIT);
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(
+        stderr(&refused).contains("incomplete run"),
+        "{}",
+        stderr(&refused)
+    );
+    let killed = iso.out.with_extension("killed");
+    let _ = std::fs::remove_dir_all(&killed);
+    std::fs::rename(&iso.out, &killed).unwrap();
     // Same domain, same prefix, the killed plant's shared memory still there.
     let (r, p) = pair(&iso, &[], &[]);
     assert!(p.status.success(), "{}", stderr(&p));
     assert_eq!(u(&r["ticks"]), 2001);
+    let _ = std::fs::remove_dir_all(killed);
     iso.assert_clean();
 }
 

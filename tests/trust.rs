@@ -449,3 +449,122 @@ fn a_closed_console_never_stops_a_run() {
     assert_eq!(u(&iso.report()["rows_written"]), 2001);
     iso.assert_clean();
 }
+
+/// The built-in scenario with a short handshake timeout.
+fn quick_giving_up_scenario(dir: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(repo().join("configs/scenarios/ctc_friction.toml")).unwrap()
+        + "\n[hil]\nstartup_timeout_ms = 500\n";
+    let path = dir.join("quick.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn a_run_never_touches_another_runs_folder() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("keep");
+    // A good run in iso.out.
+    let plant = iso.plant(&["--mode", "lockstep"]);
+    let _ = finish(iso.controller(&["--mode", "lockstep"]), LIMIT);
+    assert_eq!(finish(plant, LIMIT).status.code(), Some(0));
+    let before = std::fs::read(iso.out.join("trajectory.csv")).unwrap();
+    let report_before = std::fs::read(iso.out.join("report.json")).unwrap();
+    // A plant pointed at the same folder, with no controller coming: refused at once.
+    let dir = scratch("keep", &[]);
+    let quick = quick_giving_up_scenario(&dir);
+    let p = finish(iso.plant(&[quick.to_str().unwrap()]), LIMIT);
+    assert_eq!(p.status.code(), Some(2), "{}", stderr(&p));
+    assert!(stderr(&p).contains("already holds files"), "{}", stderr(&p));
+    assert_eq!(
+        std::fs::read(iso.out.join("trajectory.csv")).unwrap(),
+        before
+    );
+    assert_eq!(
+        std::fs::read(iso.out.join("report.json")).unwrap(),
+        report_before
+    );
+    // Without --out, a plant that gets no controller leaves nothing behind.
+    let cwd = dir.join("cwd");
+    std::fs::create_dir_all(&cwd).unwrap();
+    let p = Command::new(env!("CARGO_BIN_EXE_armhil-plant"))
+        .arg(&quick)
+        .args(iso.common_args(&[]))
+        .current_dir(&cwd)
+        .output()
+        .unwrap();
+    assert_eq!(
+        p.status.code(),
+        Some(3),
+        "{}",
+        String::from_utf8_lossy(&p.stderr)
+    );
+    let left: Vec<_> = std::fs::read_dir(cwd.join("out/ctc_friction-hil"))
+        .map(|d| d.flatten().map(|e| e.path()).collect())
+        .unwrap_or_default();
+    assert!(left.is_empty(), "left behind: {left:?}");
+    iso.assert_clean();
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn sigint_before_a_controller_connects_records_nothing() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("earlyint");
+    let plant = iso.plant(&[]);
+    std::thread::sleep(Duration::from_millis(700));
+    signal(plant.id(), libc::SIGINT);
+    let p = finish(plant, LIMIT);
+    assert_eq!(p.status.code(), Some(1), "{}", stderr(&p));
+    assert!(
+        stderr(&p).contains("nothing was recorded"),
+        "{}",
+        stderr(&p)
+    );
+    assert!(!iso.out.exists(), "a folder was left");
+    iso.assert_clean();
+}
+
+#[test]
+fn concurrent_runs_with_the_default_output_write_their_own_folders() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let (a, b) = (Isolation::new("concura"), Isolation::new("concurb"));
+    let cwd = scratch("concurrent", &[]);
+    let start = |iso: &Isolation| {
+        Command::new(env!("CARGO_BIN_EXE_armhil"))
+            .args(["run", "--mode", "lockstep"])
+            .args(iso.common_args(&[]))
+            .current_dir(&cwd)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let (ra, rb) = (start(&a), start(&b));
+    for out in [finish(ra, LIMIT), finish(rb, LIMIT)] {
+        assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    }
+    let parent = cwd.join("out/ctc_friction-hil");
+    let runs: Vec<PathBuf> = std::fs::read_dir(&parent)
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.file_name().unwrap() != "latest")
+        .collect();
+    assert_eq!(runs.len(), 2, "{runs:?}");
+    let mut prefixes = Vec::new();
+    for run in &runs {
+        let csv = read_trajectory_csv(&run.join("trajectory.csv")).unwrap();
+        assert_eq!(csv.rows.len(), 2001, "{}", run.display());
+        let report: Value =
+            serde_json::from_str(&std::fs::read_to_string(run.join("report.json")).unwrap())
+                .unwrap();
+        assert_eq!(report["verdict"], "PASS");
+        prefixes.push(report["prefix"].as_str().unwrap().to_string());
+    }
+    prefixes.sort();
+    assert_eq!(prefixes, vec![a.prefix.clone(), b.prefix.clone()]);
+    assert!(parent.join("latest").join("report.json").is_file());
+    a.assert_clean();
+    b.assert_clean();
+    let _ = std::fs::remove_dir_all(cwd);
+}

@@ -32,6 +32,12 @@ pub enum HilError {
     NoController { prefix: String, timeout_ms: u64 },
     #[error("{0}")]
     Wire(String),
+    #[error(transparent)]
+    Output(#[from] crate::record::RunFolderError),
+    #[error(
+        "interrupted before a controller connected on prefix {prefix:?}: nothing was recorded"
+    )]
+    InterruptedBeforeStart { prefix: String },
 }
 
 /// The shortest way to bring your own Rust controller: connect `controller` to the plant on

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use crate::config::{HilConfig, HilMode, MissPolicy};
 use crate::control::Controller;
 use crate::dynamics::JointVector;
-use crate::record::{Recorder, TickRecord};
+use crate::record::{Recorder, RunFolder, TickRecord};
 use crate::sim::{Row, SimSetup, SummaryAccumulator};
 use crate::timing::{self, monotonic_ns, RtGuard, RtOptions, TickWait};
 use crate::transport::{self, PeerState, PlantEndpoint, TorqueWait};
@@ -23,9 +23,14 @@ pub struct PlantRunOptions {
     /// iceoryx2 domain ([`crate::transport::DEFAULT_DOMAIN`] unless isolated).
     pub domain: String,
     pub prefix: String,
-    pub out_dir: PathBuf,
+    /// The run's folder (new or empty), or None for a new `<out_parent>/<run id>/`.
+    pub out_dir: Option<PathBuf>,
+    pub out_parent: PathBuf,
     pub hil: HilConfig,
 }
+
+/// The recording's name in the run folder.
+const TRAJECTORY_CSV: &str = "trajectory.csv";
 
 /// Silence after which a lockstep plant asks whether its controller is still there, ns.
 const LOCKSTEP_CHECK_NS: u64 = 200_000_000;
@@ -81,6 +86,7 @@ impl LoopClock {
 struct PlantLoop<'a> {
     setup: SimSetup<JOINTS>,
     options: &'a PlantRunOptions,
+    folder: RunFolder,
     endpoint: PlantEndpoint,
     recorder: Recorder<JOINTS>,
     rt: RtGuard,
@@ -106,6 +112,11 @@ pub fn run_plant(
         run.abandon();
         return Err(e);
     }
+    if run.counters.stop_reason.is_some() {
+        let prefix = options.prefix.clone();
+        run.abandon();
+        return Err(HilError::InterruptedBeforeStart { prefix });
+    }
     run.run_ticks()?;
     Ok(run.finish())
 }
@@ -128,25 +139,36 @@ fn state_sample(
 }
 
 impl<'a> PlantLoop<'a> {
-    /// Opens the endpoint (first: a refused second plant must not touch the first one's
-    /// recording), the recorder, then the RT settings (after the recorder thread exists: it
-    /// must not inherit the plant's CPU and priority).
+    /// Takes the run folder (its own: no other run's files are touched), opens the
+    /// endpoint, starts the recorder, then applies the RT settings (after the recorder thread
+    /// exists: it must not inherit the plant's CPU and priority).
     fn open(setup: SimSetup<JOINTS>, options: &'a PlantRunOptions) -> Result<Self, HilError> {
         let hil = &options.hil;
-        std::fs::create_dir_all(&options.out_dir).map_err(io(&options.out_dir))?;
+        let folder = RunFolder::create(options.out_dir.as_deref(), &options.out_parent)?;
         if setup.settings.delay_samples != 0 || setup.settings.continuous {
             crate::note!("armhil-plant: note: the scenario's delay_samples/continuous apply to `armhil sim` only; over the wire the delay is what the transport takes");
         }
         let clock = LoopClock::new(setup.settings.period_s, setup.settings.steps() as u64, hil);
-        let csv = options.out_dir.join("trajectory.csv");
+        let csv = folder.partial(TRAJECTORY_CSV);
         let comment = format!(
             "armhil-plant {} ({:?}, prefix {}): tau = torque held over [t, t + period); e = q_des - q; rtt_us = state publish to torque receive",
             setup.name, hil.mode, options.prefix
         );
-        let endpoint = PlantEndpoint::open(&options.domain, &options.prefix)?;
+        let endpoint = match PlantEndpoint::open(&options.domain, &options.prefix) {
+            Ok(e) => e,
+            Err(e) => {
+                folder.abandon(&[]);
+                return Err(e.into());
+            }
+        };
         let with_reference = setup.controller.desired(0.0).is_some();
-        let recorder =
-            Recorder::<JOINTS>::start(&csv, &comment, with_reference).map_err(io(&csv))?;
+        let recorder = match Recorder::<JOINTS>::start(&csv, &comment, with_reference) {
+            Ok(r) => r,
+            Err(e) => {
+                folder.abandon(&[TRAJECTORY_CSV]);
+                return Err(io(&csv)(e));
+            }
+        };
         let rt = timing::apply_rt_or_warn(
             "armhil-plant",
             &RtOptions {
@@ -160,6 +182,7 @@ impl<'a> PlantLoop<'a> {
         Ok(PlantLoop {
             setup,
             options,
+            folder,
             endpoint,
             recorder,
             rt,
@@ -453,16 +476,18 @@ impl<'a> PlantLoop<'a> {
         }
     }
 
-    /// No run happened: the header-only recording goes.
+    /// No run happened: the header-only recording and the run folder go.
     fn abandon(self) {
-        let recording = self.recorder.finish();
-        let _ = std::fs::remove_file(recording.path);
+        let _ = self.recorder.finish();
+        self.folder.abandon(&[TRAJECTORY_CSV]);
     }
 
     /// Flushes the recording and writes the report (a full disk must not hide it: the report
     /// is still printed, and the run fails).
     fn finish(self) -> HilReport {
-        let recording = self.recorder.finish();
+        let mut recording = self.recorder.finish();
+        let dir = self.folder.path().to_path_buf();
+        recording.path = dir.join(TRAJECTORY_CSV);
         let plant_summary = self
             .summary
             .finish(self.setup.plant.faults(), self.setup.plant.friction_work());
@@ -478,7 +503,15 @@ impl<'a> PlantLoop<'a> {
             self.rt,
             self.loop_wall_time_s,
         );
-        report.write(&self.options.out_dir, &self.latency);
+        report.write(&dir, &self.latency);
+        if let Err(e) = self.folder.complete(&[TRAJECTORY_CSV]) {
+            report.output_error = Some(format!(
+                "{}: cannot complete the run folder: {e}",
+                dir.display()
+            ));
+            report.judge();
+            report.write(&dir, &self.latency);
+        }
         report
     }
 }

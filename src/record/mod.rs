@@ -8,6 +8,13 @@ use std::thread::JoinHandle;
 
 use crossbeam_channel::{bounded, Sender, TrySendError};
 
+mod run_folder;
+
+pub use run_folder::{
+    check_usable, run_id, update_latest, RunFolder, RunFolderError, LATEST_LINK, PARTIAL_SUFFIX,
+    RUNNING_MARKER,
+};
+
 use crate::sim::{column_names, format_row, Row};
 
 /// Capacity of the channel: 30 s of 1 kHz ticks.

@@ -42,8 +42,13 @@ impl Isolation {
     }
 
     pub fn plant(&self, extra: &[&str]) -> Child {
+        self.plant_at(&self.out, extra)
+    }
+
+    /// A plant writing its run folder at `out`.
+    pub fn plant_at(&self, out: &Path, extra: &[&str]) -> Child {
         let mut args = self.common_args(extra);
-        args.extend(["--out".into(), self.out.display().to_string()]);
+        args.extend(["--out".into(), out.display().to_string()]);
         Command::new(env!("CARGO_BIN_EXE_armhil-plant"))
             .args(&args)
             .stdout(Stdio::piped())
