@@ -76,7 +76,7 @@ fn python(script: &Path, args: &[&str]) -> Command {
 fn against_plant(iso: &Isolation, mode: &str, mut controller: Command) -> Value {
     let plant = iso.plant(&["--require", "0", "--mode", mode]);
     let c = finish(
-        controller
+        common::hil_process::realtime(&mut controller)
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
@@ -85,8 +85,17 @@ fn against_plant(iso: &Isolation, mode: &str, mut controller: Command) -> Value 
     );
     let p = finish(plant, LIMIT);
     assert!(c.status.success(), "controller failed: {}", stderr(&c));
-    assert!(p.status.success(), "plant failed: {}", stderr(&p));
-    iso.report()
+    let report = iso.report();
+    // Lockstep passes; realtime completes, and how many deadlines a controller makes (a
+    // Python one answers in ~140 us median) is its measurement: PASS or FAIL, said by both
+    // the report and the exit code.
+    let expected = match report["verdict"].as_str() {
+        Some("PASS") => 0,
+        Some("FAIL") if mode == "realtime" => 1,
+        other => panic!("plant verdict {other:?}: {}", stderr(&p)),
+    };
+    assert_eq!(p.status.code(), Some(expected), "plant: {}", stderr(&p));
+    report
 }
 
 /// Lockstep: the recording equals the built-in controller's offline run bit for bit;

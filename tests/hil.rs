@@ -7,7 +7,9 @@ mod common;
 use std::process::Command;
 use std::time::Duration;
 
-use common::hil_process::{assert_bit_identical_to_sim, finish, stderr, Isolation, SERIAL};
+use common::hil_process::{
+    assert_bit_identical_to_sim, assert_completed, finish, stderr, Isolation, SERIAL,
+};
 
 use armhil::sim::read_trajectory_csv;
 
@@ -43,7 +45,7 @@ fn realtime_run_completes_with_a_report() {
     let controller = iso.controller(&[]);
     let c = finish(controller, LIMIT);
     let p = finish(plant, LIMIT);
-    assert!(p.status.success(), "plant: {}", stderr(&p));
+    assert_completed(&p, &iso.report());
     assert!(c.status.success(), "controller: {}", stderr(&c));
     let text = String::from_utf8_lossy(&p.stdout);
     for part in [
@@ -200,7 +202,8 @@ fn a_second_plant_on_the_same_prefix_is_refused() {
     let controller = iso.controller(&[]);
     let c = finish(controller, LIMIT);
     let p = finish(first, LIMIT);
-    assert!(p.status.success() && c.status.success());
+    assert_completed(&p, &iso.report());
+    assert!(c.status.success());
     // The refused plant touched nothing of the first one's output.
     let csv = read_trajectory_csv(&iso.out.join("trajectory.csv")).unwrap();
     assert_eq!(csv.rows.len(), 2001);

@@ -126,7 +126,10 @@ impl ControllerExit {
     }
 }
 
-fn inject(fault: Option<FaultInjection>, tick: u64, sample: &mut TorqueSample) {
+/// Applies `fault` to the answer to state `tick`. One-shot faults (stall, abort) fire at the
+/// first state at or after their tick (a controller that skips states to answer the newest
+/// may never see the exact one); `fired` remembers that they did.
+fn inject(fault: Option<FaultInjection>, tick: u64, sample: &mut TorqueSample, fired: &mut bool) {
     match fault {
         Some(FaultInjection::Nan { from }) if tick >= from => sample.tau[1] = f64::NAN,
         Some(FaultInjection::Inf { from }) if tick >= from => sample.tau[1] = f64::INFINITY,
@@ -134,10 +137,11 @@ fn inject(fault: Option<FaultInjection>, tick: u64, sample: &mut TorqueSample) {
         Some(FaultInjection::OldSeq { from }) if tick >= from => {
             sample.seq = sample.seq.saturating_sub(1)
         }
-        Some(FaultInjection::Stall { at, ms }) if tick == at => {
+        Some(FaultInjection::Stall { at, ms }) if tick >= at && !*fired => {
+            *fired = true;
             std::thread::sleep(Duration::from_millis(ms))
         }
-        Some(FaultInjection::Abort { at }) if tick == at => std::process::abort(),
+        Some(FaultInjection::Abort { at }) if tick >= at => std::process::abort(),
         _ => {}
     }
 }
@@ -162,6 +166,7 @@ pub fn run_controller<C: Controller<JOINTS>>(
     controller.reset();
     let mut last_seq: Option<u64> = None;
     let mut answered = 0u64;
+    let mut fault_fired = false;
     loop {
         let timeout_ms = if last_seq.is_none() {
             hil.startup_timeout_ms
@@ -213,7 +218,7 @@ pub fn run_controller<C: Controller<JOINTS>>(
             compute_time_ns: monotonic_ns() - started,
             tau: tau.into(),
         };
-        inject(options.inject, state.seq, &mut sample);
+        inject(options.inject, state.seq, &mut sample, &mut fault_fired);
         if matches!(options.inject, Some(FaultInjection::Flood { from }) if state.seq >= from) {
             for back in (1..=5).rev() {
                 let stale = TorqueSample {

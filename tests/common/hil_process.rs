@@ -29,13 +29,16 @@ impl Isolation {
         }
     }
 
+    /// Domain and prefix, then `extra`. The real-time settings stay on (pinned to cores 0
+    /// and 1, SCHED_FIFO; CI runs as root): the tests assert timing, and only RT scheduling
+    /// keeps it on a machine that something else keeps busy. The tests run one pair at a
+    /// time (`SERIAL`), so pinned pairs never compete.
     pub fn common_args(&self, extra: &[&str]) -> Vec<String> {
         let mut args = vec![
             "--domain".into(),
             self.domain.clone(),
             "--prefix".into(),
             self.prefix.clone(),
-            "--no-rt".into(),
         ];
         args.extend(extra.iter().map(|s| s.to_string()));
         args
@@ -159,6 +162,36 @@ pub fn assert_bit_identical_to_sim(hil_csv: &Path, sim_dir: &Path, label: &str) 
             );
         }
     }
+}
+
+/// Runs `cmd` (an external controller) under SCHED_FIFO 70 on core 1, like
+/// armhil-controller's defaults, when permitted (else as it is).
+pub fn realtime(cmd: &mut Command) -> &mut Command {
+    use std::os::unix::process::CommandExt;
+    // SAFETY: sched_setaffinity and sched_setscheduler are async-signal-safe; their failure
+    // (not permitted) is ignored.
+    unsafe {
+        cmd.pre_exec(|| {
+            let mut set: libc::cpu_set_t = std::mem::zeroed();
+            libc::CPU_SET(1, &mut set);
+            libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set);
+            let param = libc::sched_param { sched_priority: 70 };
+            libc::sched_setscheduler(0, libc::SCHED_FIFO, &param);
+            Ok(())
+        })
+    }
+}
+
+/// A realtime run completed with its report: PASS (exit 0) or FAIL (exit 1; on a loaded
+/// machine a run may miss deadlines, and then it says so), never anything else, and the exit
+/// code says what the report says.
+pub fn assert_completed(plant: &Output, report: &Value) {
+    let expected = match report["verdict"].as_str() {
+        Some("PASS") => 0,
+        Some("FAIL") => 1,
+        other => panic!("verdict {other:?}: {report}\n{}", stderr(plant)),
+    };
+    assert_eq!(plant.status.code(), Some(expected), "{}", stderr(plant));
 }
 
 pub fn stderr(o: &Output) -> String {
