@@ -309,7 +309,7 @@ fn pong_main(transport: Transport, dir: &Path, cpu: usize) {
         Transport::Iceoryx2Events | Transport::Iceoryx2BusyPoll => {
             let prefix = dir.file_name().unwrap().to_string_lossy().replace('.', "_");
             Box::new(Iox2Pong(
-                ControllerEndpoint::open(DOMAIN, &prefix).unwrap(),
+                ControllerEndpoint::open(DOMAIN, &prefix, 0).unwrap(),
                 transport.spins(),
                 None,
             ))
@@ -368,7 +368,7 @@ fn transport_row(
     let (mut side, child): (Box<dyn Side>, Child) = match transport {
         Transport::Iceoryx2Events | Transport::Iceoryx2BusyPoll => {
             let prefix = dir.file_name().unwrap().to_string_lossy().replace('.', "_");
-            let ping = PlantEndpoint::open(DOMAIN, &prefix).unwrap();
+            let ping = PlantEndpoint::open(DOMAIN, &prefix, 0).unwrap();
             let child = spawn_pong(transport, &dir, pong_cpu);
             let mut side = Iox2Ping(ping, transport.spins());
             // Wait until the subscriber is there: answers come back.

@@ -32,9 +32,10 @@ fn main() -> ExitCode {
     };
     let options = armhil::hil::ControllerRunOptions {
         domain: cli.hil.domain.clone(),
-        prefix: cli.hil.prefix.clone(),
+        prefix: cli.hil.prefix().to_string(),
         hil: scenario.hil.clone(),
         inject: cli.inject,
+        run_token: cli.hil.run_token,
     };
     match armhil::hil::run_controller(&mut setup.controller, &options) {
         Ok(outcome) => {

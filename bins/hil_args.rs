@@ -20,8 +20,13 @@ pub struct HilArgs {
     /// Scenario file (configs/scenarios/*.toml); the built-in ctc_friction scenario when absent.
     pub scenario: Option<PathBuf>,
     /// Service prefix: plant and controller meet under armhil/<prefix>/ (machine-wide).
-    #[arg(long, default_value = "default")]
-    pub prefix: String,
+    /// Default: "default"; for `armhil run` a private one of its own (run-<pid>).
+    #[arg(long)]
+    pub prefix: Option<String>,
+    /// The token that pairs a plant with its controller: the plant counts only torques that
+    /// carry it (`armhil run` passes a fresh one to both of its children; 0: none).
+    #[arg(long, default_value_t = 0)]
+    pub run_token: u32,
     /// iceoryx2 domain (file-name prefix of its shared memory); peers must use the same one.
     #[arg(long, env = "ARMHIL_DOMAIN", default_value = armhil::transport::DEFAULT_DOMAIN)]
     pub domain: String,
@@ -114,10 +119,10 @@ impl HilArgs {
             )
             .in_file(&origin));
         }
-        armhil::wire::validate_prefix(&self.prefix).map_err(|reason| {
+        armhil::wire::validate_prefix(self.prefix()).map_err(|reason| {
             config::FieldError {
                 field: "--prefix".into(),
-                value: format!("{:?}", self.prefix),
+                value: format!("{:?}", self.prefix()),
                 reason,
             }
             .in_file(&origin)
@@ -162,13 +167,19 @@ impl HilArgs {
         Ok((scenario, setup))
     }
 
+    /// The prefix: `--prefix`, or "default".
+    pub fn prefix(&self) -> &str {
+        self.prefix.as_deref().unwrap_or("default")
+    }
+
     /// The same options as arguments for a child process.
     pub fn to_args(&self) -> Vec<OsString> {
         let mut args: Vec<OsString> = Vec::new();
         if let Some(s) = &self.scenario {
             args.push(s.into());
         }
-        args.extend(["--prefix".into(), self.prefix.clone().into()]);
+        args.extend(["--prefix".into(), self.prefix().into()]);
+        args.extend(["--run-token".into(), self.run_token.to_string().into()]);
         args.extend(["--domain".into(), self.domain.clone().into()]);
         if let Some(m) = self.mode {
             args.extend([

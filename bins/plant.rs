@@ -43,10 +43,11 @@ fn main() -> ExitCode {
     };
     let options = armhil::hil::PlantRunOptions {
         domain: cli.hil.domain.clone(),
-        prefix: cli.hil.prefix.clone(),
+        prefix: cli.hil.prefix().to_string(),
         out_dir: cli.out.clone(),
         out_parent: hil_args::default_out_parent(&scenario),
         hil: scenario.hil.clone(),
+        run_token: cli.hil.run_token,
     };
     armhil::note!(
         "armhil-plant: {} on prefix {:?}, {:?}, {} s; waiting for a controller",

@@ -76,7 +76,31 @@ fn outcome(name: &str, status: ExitStatus) -> (u8, Option<String>) {
     }
 }
 
+/// A fresh nonzero token (the kernel's randomness; the clock if that fails).
+fn new_run_token() -> u32 {
+    let mut bytes = [0u8; 4];
+    let random = std::fs::File::open("/dev/urandom")
+        .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut bytes))
+        .map(|_| u32::from_ne_bytes(bytes));
+    let token = random.unwrap_or_else(|_| {
+        (armhil::timing::monotonic_ns() as u32) ^ std::process::id().rotate_left(16)
+    });
+    token.max(1)
+}
+
+/// `armhil run`'s own pairing: its prefix (a private `run-<pid>` unless `--prefix` names
+/// one) and a fresh run token that its plant requires of every torque, so that the plant is
+/// driven by the controller this run started and by no other.
+fn paired(hil: &HilArgs) -> HilArgs {
+    let mut hil = hil.clone();
+    hil.prefix
+        .get_or_insert_with(|| format!("run-{}", std::process::id()));
+    hil.run_token = new_run_token();
+    hil
+}
+
 pub fn run(hil: &HilArgs, out: Option<&Path>) -> ExitCode {
+    let hil = &paired(hil);
     // Validate here first: a bad scenario is reported once, not by both children.
     let scenario = match hil.load() {
         Ok((scenario, _, _)) => scenario,
@@ -95,6 +119,14 @@ pub fn run(hil: &HilArgs, out: Option<&Path>) -> ExitCode {
     );
     if let Err(e) = check_output_folder(&writable) {
         return crate::bad_input(e);
+    }
+    let holders = armhil::transport::prefix_holders(&hil.domain, hil.prefix());
+    if !holders.is_empty() {
+        return crate::bad_input(format!(
+            "prefix {:?} is in use by {}: stop it or choose another --prefix (without --prefix, `armhil run` uses a private one)",
+            hil.prefix(),
+            holders.join(", ")
+        ));
     }
     armhil::timing::install_stop_handler();
     let mut plant_args = hil.to_args();

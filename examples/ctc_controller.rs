@@ -44,6 +44,7 @@ fn main() -> std::process::ExitCode {
             ..Default::default()
         },
         inject: None,
+        run_token: 0,
     };
     match armhil::hil::run_controller(&mut controller, &options) {
         Ok(outcome) => {

@@ -155,7 +155,7 @@ pub unsafe extern "C" fn armhil_connect(
             (Ok(d), Ok(p)) => (d, p),
             (Err(c), _) | (_, Err(c)) => return c,
         };
-        match ControllerEndpoint::open(&domain, &prefix) {
+        match ControllerEndpoint::open(&domain, &prefix, 0) {
             Ok(endpoint) => {
                 let now = monotonic_ns();
                 let client = Box::new(ArmhilClient {

@@ -568,3 +568,115 @@ fn concurrent_runs_with_the_default_output_write_their_own_folders() {
     b.assert_clean();
     let _ = std::fs::remove_dir_all(cwd);
 }
+
+#[test]
+fn a_prefix_in_use_is_refused_naming_the_process() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("squat");
+    // A controller squatting on the prefix before the run starts.
+    let mut squatter = iso.controller(&[]);
+    std::thread::sleep(Duration::from_millis(500));
+    let started = Instant::now();
+    let out = Command::new(env!("CARGO_BIN_EXE_armhil"))
+        .arg("run")
+        .args(iso.common_args(&[]))
+        .arg("--out")
+        .arg(&iso.out)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{text}");
+    assert!(
+        text.contains(&format!(
+            "in use by armhil-controller.{} (pid {})",
+            iso.prefix,
+            squatter.id()
+        )),
+        "{text}"
+    );
+    assert!(
+        started.elapsed() < Duration::from_secs(5),
+        "refused only after starting"
+    );
+    assert!(!iso.out.join("report.json").exists());
+    let _ = squatter.kill();
+    let _ = squatter.wait();
+    iso.assert_clean();
+}
+
+#[test]
+fn a_plant_with_a_run_token_ignores_controllers_without_it() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = scratch("token", &[]);
+    let quick = quick_giving_up_scenario(&dir);
+    let quick = quick.to_str().unwrap();
+    // A controller without the token is never taken for the plant's own.
+    let iso = Isolation::new("tokenbad");
+    let plant = iso.plant(&[quick, "--run-token", "7", "--mode", "lockstep"]);
+    let stranger = iso.controller(&[quick, "--mode", "lockstep"]);
+    let p = finish(plant, LIMIT);
+    assert_eq!(p.status.code(), Some(3), "{}", stderr(&p));
+    assert!(
+        stderr(&p).contains("no controller answered"),
+        "{}",
+        stderr(&p)
+    );
+    let _ = finish(stranger, LIMIT);
+    iso.assert_clean();
+    // With the token, it is.
+    let iso = Isolation::new("tokengood");
+    let plant = iso.plant(&[quick, "--run-token", "7", "--mode", "lockstep"]);
+    let own = iso.controller(&[quick, "--run-token", "7", "--mode", "lockstep"]);
+    let p = finish(plant, LIMIT);
+    let _ = finish(own, LIMIT);
+    assert_eq!(p.status.code(), Some(0), "{}", stderr(&p));
+    assert_eq!(u(&iso.report()["invalid_torques"]), 0);
+    iso.assert_clean();
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn two_runs_started_at_once_on_one_prefix_never_cross_pair() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    for attempt in 0..3 {
+        let iso = Isolation::new(&format!("race{attempt}"));
+        let start = |out: &Path| {
+            Command::new(env!("CARGO_BIN_EXE_armhil"))
+                .args(["run", "--mode", "lockstep"])
+                .args(iso.common_args(&[]))
+                .arg("--out")
+                .arg(out)
+                .stdout(Stdio::piped())
+                .stderr(Stdio::piped())
+                .spawn()
+                .unwrap()
+        };
+        let (out_a, out_b) = (iso.out.join("a"), iso.out.join("b"));
+        let (a, b) = (start(&out_a), start(&out_b));
+        let results = [(finish(a, LIMIT), out_a), (finish(b, LIMIT), out_b)];
+        let passed: Vec<&PathBuf> = results
+            .iter()
+            .filter(|(o, _)| o.status.code() == Some(0))
+            .map(|(_, dir)| dir)
+            .collect();
+        assert!(
+            passed.len() <= 1,
+            "attempt {attempt}: both passed on one prefix"
+        );
+        for dir in passed {
+            let r: Value =
+                serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap())
+                    .unwrap();
+            assert_eq!(u(&r["invalid_torques"]), 0, "{r}");
+            assert_eq!(u(&r["answered"]), 2001, "{r}");
+        }
+        for (o, _) in &results {
+            assert!(
+                matches!(o.status.code(), Some(0 | 2 | 3)),
+                "attempt {attempt}: {}",
+                stderr(o)
+            );
+        }
+        iso.assert_clean();
+    }
+}

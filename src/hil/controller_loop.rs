@@ -78,6 +78,9 @@ pub struct ControllerRunOptions {
     pub prefix: String,
     pub hil: HilConfig,
     pub inject: Option<FaultInjection>,
+    /// Sent in every torque's `flags`: the token of the run that started this controller
+    /// and its plant (0: none).
+    pub run_token: u32,
 }
 
 /// Why the controller loop ended.
@@ -153,7 +156,7 @@ pub fn run_controller<C: Controller<JOINTS>>(
     options: &ControllerRunOptions,
 ) -> Result<ControllerExit, HilError> {
     let hil = &options.hil;
-    let endpoint = ControllerEndpoint::open(&options.domain, &options.prefix)?;
+    let endpoint = ControllerEndpoint::open(&options.domain, &options.prefix, options.run_token)?;
     let _rt = timing::apply_rt_or_warn(
         "armhil-controller",
         &RtOptions {

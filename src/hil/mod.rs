@@ -80,6 +80,7 @@ pub fn serve<C: crate::control::Controller<{ crate::wire::JOINTS }>>(
             prefix: prefix.to_string(),
             hil,
             inject: None,
+            run_token: 0,
         },
     )
 }

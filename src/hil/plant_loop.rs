@@ -27,6 +27,8 @@ pub struct PlantRunOptions {
     pub out_dir: Option<PathBuf>,
     pub out_parent: PathBuf,
     pub hil: HilConfig,
+    /// Only torques carrying this token count (0: any controller; `armhil run` sets one).
+    pub run_token: u32,
 }
 
 /// The recording's name in the run folder.
@@ -154,13 +156,14 @@ impl<'a> PlantLoop<'a> {
             "armhil-plant {} ({:?}, prefix {}): tau = torque held over [t, t + period); e = q_des - q; rtt_us = state publish to torque receive",
             setup.name, hil.mode, options.prefix
         );
-        let endpoint = match PlantEndpoint::open(&options.domain, &options.prefix) {
-            Ok(e) => e,
-            Err(e) => {
-                folder.abandon(&[]);
-                return Err(e.into());
-            }
-        };
+        let endpoint =
+            match PlantEndpoint::open(&options.domain, &options.prefix, options.run_token) {
+                Ok(e) => e,
+                Err(e) => {
+                    folder.abandon(&[]);
+                    return Err(e.into());
+                }
+            };
         let with_reference = setup.controller.desired(0.0).is_some();
         let recorder = match Recorder::<JOINTS>::start(&csv, &comment, with_reference) {
             Ok(r) => r,

@@ -37,6 +37,50 @@ pub fn peer_state(domain: &str, name: &str) -> PeerState {
     state
 }
 
+/// Who holds `prefix` in `domain`: the alive armhil nodes of the prefix, as
+/// `name (pid N)`, and, when a service of the prefix exists without one, a line saying so
+/// (a peer under another node name). Empty when the prefix is free.
+pub fn prefix_holders(domain: &str, prefix: &str) -> Vec<String> {
+    let Ok(config) = super::domain_config(domain) else {
+        return Vec::new();
+    };
+    let names = [
+        crate::wire::plant_node_name(prefix),
+        crate::wire::controller_node_name(prefix),
+    ];
+    let mut holders = Vec::new();
+    let _ = Node::<ipc::Service>::list(&config, |node| {
+        if let NodeState::Alive(view) = &node {
+            if let Some(d) = view.details() {
+                if names.iter().any(|n| n == d.name().as_str()) {
+                    let pid = view
+                        .id()
+                        .pid::<ipc::Service>()
+                        .map_or_else(|_| "?".to_string(), |p| p.value().to_string());
+                    holders.push(format!("{} (pid {pid})", d.name().as_str()));
+                }
+            }
+        }
+        CallbackProgression::Continue
+    });
+    if holders.is_empty() {
+        let names = crate::wire::ServiceNames::new(prefix);
+        for service in [&names.state, &names.torque] {
+            let exists = ServiceName::new(service).is_ok_and(|name| {
+                ipc::Service::does_exist(&name, &config, MessagingPattern::PublishSubscribe)
+                    .unwrap_or(false)
+            });
+            if exists {
+                holders.push(format!(
+                    "service {service} (opened by a peer with another node name)"
+                ));
+                break;
+            }
+        }
+    }
+    holders
+}
+
 /// Cleans up every dead node's resources in `domain`; returns how many were removed.
 pub fn cleanup_dead_nodes(domain: &str) -> u64 {
     let Ok(config) = super::domain_config(domain) else {

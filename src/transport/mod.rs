@@ -9,7 +9,7 @@ mod domain;
 mod liveness;
 
 pub use domain::{domain_config, domain_from_env, remove_domain, DEFAULT_DOMAIN, DOMAIN_ENV};
-pub use liveness::{cleanup_dead_nodes, peer_state, PeerState};
+pub use liveness::{cleanup_dead_nodes, peer_state, prefix_holders, PeerState};
 
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
@@ -381,6 +381,8 @@ pub struct PlantEndpoint {
     torque_listener: Listener<ipc::Service>,
     torque_listener_fd: i32,
     prefix: String,
+    /// Torques must carry this in `flags` (0: any).
+    run_token: u32,
 }
 
 /// What waiting for a torque produced.
@@ -390,7 +392,8 @@ pub struct TorqueWait {
     pub torque: Option<(TorqueSample, u64)>,
     /// Samples discarded because they answered an older state.
     pub stale: u64,
-    /// Samples discarded for a wrong ABI version or a seq from the future.
+    /// Samples discarded for a wrong ABI version, a seq from the future or another run's
+    /// token.
     pub invalid: u64,
     /// A controller's process died (iceoryx2 dead-notifier event, after a cleanup).
     pub peer_dead: bool,
@@ -398,8 +401,9 @@ pub struct TorqueWait {
 
 impl PlantEndpoint {
     /// Opens (or creates) the services on `prefix` in the iceoryx2 `domain`; refuses a
-    /// second plant.
-    pub fn open(domain: &str, prefix: &str) -> Result<Self, TransportSetupError> {
+    /// second plant. With a nonzero `run_token` only torques whose `flags` carry it count
+    /// (`armhil run` pairs its plant with its own controller so); others are invalid.
+    pub fn open(domain: &str, prefix: &str, run_token: u32) -> Result<Self, TransportSetupError> {
         let sv = Services::open(domain, prefix, &wire::plant_node_name(prefix))?;
         let second = TransportSetupError::SecondPlant {
             prefix: prefix.to_string(),
@@ -414,11 +418,18 @@ impl PlantEndpoint {
             torque_listener_fd,
             node: sv.node,
             prefix: prefix.to_string(),
+            run_token,
         })
     }
 
     pub fn prefix(&self) -> &str {
         &self.prefix
+    }
+
+    /// Not this run's: another wire version, or another run's token.
+    #[inline]
+    fn foreign(&self, t: &TorqueSample) -> bool {
+        t.abi_version != ABI_VERSION || (self.run_token != 0 && t.flags != self.run_token)
     }
 
     /// Publishes a state (zero copy: written into the loaned sample) and wakes controllers.
@@ -444,7 +455,7 @@ impl PlantEndpoint {
             || {
                 while let Ok(Some(sample)) = subscriber.receive() {
                     let t = *sample;
-                    if t.abi_version != ABI_VERSION || t.seq > seq {
+                    if self.foreign(&t) || t.seq > seq {
                         result.invalid += 1;
                     } else if t.seq < seq {
                         result.stale += 1;
@@ -466,7 +477,7 @@ impl PlantEndpoint {
     pub fn discard_queued_torques(&self, next_seq: u64) -> (u64, u64) {
         let (mut stale, mut invalid) = (0, 0);
         while let Ok(Some(sample)) = self.torque_subscriber.receive() {
-            if sample.abi_version != ABI_VERSION || sample.seq >= next_seq {
+            if self.foreign(&sample) || sample.seq >= next_seq {
                 invalid += 1;
             } else {
                 stale += 1;
@@ -492,12 +503,15 @@ pub struct ControllerEndpoint {
     prefix: String,
     /// Whether any state (a handshake included) has arrived from a plant.
     plant_seen: std::cell::Cell<bool>,
+    /// Carried in every torque's `flags` (0: none).
+    run_token: u32,
 }
 
 impl ControllerEndpoint {
     /// Opens the services on `prefix` in the iceoryx2 `domain` (creating them if the plant
-    /// is not up yet); refuses a second controller.
-    pub fn open(domain: &str, prefix: &str) -> Result<Self, TransportSetupError> {
+    /// is not up yet); refuses a second controller. Every torque it sends carries
+    /// `run_token` in its `flags` (0 for a plant started without one).
+    pub fn open(domain: &str, prefix: &str, run_token: u32) -> Result<Self, TransportSetupError> {
         let sv = Services::open(domain, prefix, &wire::controller_node_name(prefix))?;
         let second = TransportSetupError::SecondController {
             prefix: prefix.to_string(),
@@ -512,6 +526,7 @@ impl ControllerEndpoint {
             node: sv.node,
             prefix: prefix.to_string(),
             plant_seen: std::cell::Cell::new(false),
+            run_token,
         })
     }
 
@@ -577,6 +592,7 @@ impl ControllerEndpoint {
     #[inline]
     pub fn publish_torque(&self, mut sample: TorqueSample) -> Result<(), String> {
         sample.publish_time_ns = monotonic_ns();
+        sample.flags = self.run_token;
         publish(&self.torque_publisher, &self.torque_notifier, sample)
     }
 
