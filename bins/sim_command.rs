@@ -5,11 +5,12 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use armhil::config::{ConfigError, RobotDescription, Scenario};
-use armhil::sim::{self, RunSummary, SimSetup, SimSummary};
+use armhil::control::Controller;
+use armhil::sim::{self, RunSummary, SimSetup, SimSummary, SummaryAccumulator};
 
-/// The most periods `armhil sim` runs: it keeps every row in memory (~0.3 kB each, twice with
-/// the ideal twin), so 2e6 periods is ~1.2 GB.
-const MAX_SIM_PERIODS: usize = 2_000_000;
+/// The plots show at most this many rows per run (every k-th of a longer one); the CSV has
+/// them all, streamed as the run goes.
+const MAX_PLOTTED_ROWS: usize = 20_000;
 
 pub fn run(scenario_path: Option<&Path>, out: Option<&Path>, plots: bool) -> ExitCode {
     let (scenario, origin) = match armhil::config::load_scenario(scenario_path) {
@@ -29,6 +30,46 @@ pub fn run(scenario_path: Option<&Path>, out: Option<&Path>, plots: bool) -> Exi
     }))
 }
 
+/// What one simulated model leaves behind: its CSV, as it goes, its summary, and a
+/// decimated copy of its rows for the plots.
+struct Track<const N: usize> {
+    csv: sim::TrajectoryCsvWriter,
+    summary: SummaryAccumulator<N>,
+    plotted: Vec<sim::Row<N>>,
+}
+
+impl<const N: usize> Track<N> {
+    fn create(path: &Path, comment: &str, with_reference: bool) -> std::io::Result<Self> {
+        Ok(Track {
+            csv: sim::TrajectoryCsvWriter::create::<N>(path, comment, with_reference)?,
+            summary: SummaryAccumulator::new(),
+            plotted: Vec::new(),
+        })
+    }
+
+    fn add(&mut self, k: usize, row: &sim::Row<N>, plot_every: usize) -> std::io::Result<()> {
+        self.summary.add(row);
+        if k.is_multiple_of(plot_every) {
+            self.plotted.push(*row);
+        }
+        self.csv.write(row)
+    }
+
+    /// Closes the CSV; the summary and the plotted rows of the run.
+    fn finish(self, run: &sim::SimLoop<N>) -> std::io::Result<(RunSummary, sim::RunRecord<N>)> {
+        self.csv.finish()?;
+        let record = sim::RunRecord {
+            rows: self.plotted,
+            faults: *run.faults(),
+            friction_work: *run.friction_work(),
+        };
+        Ok((
+            self.summary.finish(&record.faults, &record.friction_work),
+            record,
+        ))
+    }
+}
+
 fn run_for<const N: usize>(
     scenario: &Scenario,
     robot: RobotDescription,
@@ -46,13 +87,6 @@ fn run_for<const N: usize>(
         Ok(s) => s,
         Err(e) => return super::bad_input(e),
     };
-    if settings.steps() > MAX_SIM_PERIODS {
-        return super::bad_input(format!(
-            "{}: duration_s / period_s = {} periods: `armhil sim` keeps a run in memory and takes at most {MAX_SIM_PERIODS}; for longer runs use `armhil-plant --mode lockstep` (it streams the recording to disk)",
-            origin.display(),
-            settings.steps()
-        ));
-    }
     // A folder of its own (see armhil::record::RunFolder): no earlier run is overwritten.
     let folder = match armhil::record::RunFolder::create(out, out_parent) {
         Ok(f) => f,
@@ -60,61 +94,86 @@ fn run_for<const N: usize>(
     };
     let out_dir = &folder.path().to_path_buf();
     armhil::note!("armhil sim: {name}: {}", scenario.description);
-    let duration = settings.duration_s;
-    let mut last_print = Instant::now();
-    let mut progress = |label: &str, t: f64| {
-        if last_print.elapsed().as_secs_f64() >= 0.25 {
-            armhil::note!("  {label}: t = {t:.2} / {duration:.2} s");
-            last_print = Instant::now();
-        }
-    };
-    let started = Instant::now();
-    let record = sim::simulate(&mut plant, &mut controller, &settings, &mut |t| {
-        progress("plant", t)
-    });
-    let wall_time_s = started.elapsed().as_secs_f64();
-    let ideal = ideal_plant.map(|mut ideal| {
-        sim::simulate(&mut ideal, &mut controller, &settings, &mut |t| {
-            progress("ideal model", t)
-        })
-    });
-
     let comment = format!(
         "armhil sim {name}: {}; tau = torque held over [t, t + period); e = q_des - q",
         scenario.description
     );
-    let mut written = vec![];
+    let with_reference = controller.desired(0.0).is_some();
+    let plot_every = (settings.steps() + 1).div_ceil(MAX_PLOTTED_ROWS).max(1);
     let csv = out_dir.join("trajectory.csv");
-    if let Err(e) = sim::write_trajectory_csv(&csv, &comment, &record.rows) {
-        return io_failure(&csv, e);
-    }
-    written.push(csv);
-    if let Some(ideal) = &ideal {
-        let csv = out_dir.join("trajectory_ideal.csv");
-        if let Err(e) =
-            sim::write_trajectory_csv(&csv, &format!("{comment} (ideal model)"), &ideal.rows)
-        {
+    let ideal_csv = out_dir.join("trajectory_ideal.csv");
+    let mut track = match Track::<N>::create(&csv, &comment, with_reference) {
+        Ok(t) => t,
+        Err(e) => return io_failure(&csv, e),
+    };
+    // The ideal twin runs beside the plant, period by period, with its own copy of the
+    // controller (reset at the start, as the plant's).
+    let mut ideal_controller = controller.clone();
+    let mut ideal_plant = ideal_plant;
+    let mut ideal = match ideal_plant.as_mut() {
+        Some(p) => match Track::<N>::create(
+            &ideal_csv,
+            &format!("{comment} (ideal model)"),
+            with_reference,
+        ) {
+            Ok(t) => Some((t, sim::SimLoop::new(p, &mut ideal_controller, &settings))),
+            Err(e) => return io_failure(&ideal_csv, e),
+        },
+        None => None,
+    };
+    let mut plant_run = sim::SimLoop::new(&mut plant, &mut controller, &settings);
+    let mut max_abs_diff = [0.0_f64; N];
+    let duration = settings.duration_s;
+    let mut last_print = Instant::now();
+    let mut plant_wall = std::time::Duration::ZERO;
+    let mut k = 0usize;
+    loop {
+        let started = Instant::now();
+        let Some(row) = plant_run.next_row() else {
+            break;
+        };
+        plant_wall += started.elapsed();
+        if let Err(e) = track.add(k, &row, plot_every) {
             return io_failure(&csv, e);
         }
-        written.push(csv);
+        if let Some((ideal_track, ideal_run)) = ideal.as_mut() {
+            let ideal_row = ideal_run.next_row().expect("the twin has as many periods");
+            for i in 0..N {
+                max_abs_diff[i] = max_abs_diff[i].max((row.q[i] - ideal_row.q[i]).abs());
+            }
+            if let Err(e) = ideal_track.add(k, &ideal_row, plot_every) {
+                return io_failure(&ideal_csv, e);
+            }
+        }
+        if k % 100 == 99 && last_print.elapsed().as_secs_f64() >= 0.25 {
+            armhil::note!("  t = {:.2} / {duration:.2} s", row.t);
+            last_print = Instant::now();
+        }
+        k += 1;
     }
+    let wall_time_s = plant_wall.as_secs_f64();
+    let (plant_summary, record) = match track.finish(&plant_run) {
+        Ok(x) => x,
+        Err(e) => return io_failure(&csv, e),
+    };
+    let mut written = vec![csv.clone()];
+    let ideal = match ideal {
+        Some((t, run)) => match t.finish(&run) {
+            Ok(x) => {
+                written.push(ideal_csv.clone());
+                Some(x)
+            }
+            Err(e) => return io_failure(&ideal_csv, e),
+        },
+        None => None,
+    };
     let summary = SimSummary {
         scenario: name.clone(),
         duration_s: settings.duration_s,
         period_s: settings.period_s,
-        plant: RunSummary::of(&record),
-        ideal_model: ideal.as_ref().map(RunSummary::of),
-        max_abs_plant_minus_ideal_q_rad: ideal.as_ref().map(|ideal| {
-            (0..N)
-                .map(|i| {
-                    record
-                        .rows
-                        .iter()
-                        .zip(&ideal.rows)
-                        .fold(0.0_f64, |m, (a, b)| m.max((a.q[i] - b.q[i]).abs()))
-                })
-                .collect()
-        }),
+        plant: plant_summary,
+        ideal_model: ideal.as_ref().map(|(s, _)| s.clone()),
+        max_abs_plant_minus_ideal_q_rad: ideal.as_ref().map(|_| max_abs_diff.to_vec()),
         wall_time_s,
         real_time_factor: settings.duration_s / wall_time_s.max(1e-12),
     };
@@ -125,7 +184,7 @@ fn run_for<const N: usize>(
     }
     written.push(summary_path);
     if plots {
-        match sim::write_plots(out_dir, &record, ideal.as_ref()) {
+        match sim::write_plots(out_dir, &record, ideal.as_ref().map(|(_, r)| r)) {
             Ok(paths) => written.extend(paths),
             Err(e) => {
                 armhil::note!("armhil sim: error: plots: {e}");

@@ -223,3 +223,54 @@ fn help_is_available_for_every_subcommand() {
         assert!(String::from_utf8_lossy(&out.stdout).contains("Usage"));
     }
 }
+
+/// A long run streams to disk: 200 simulated seconds (200001 rows for the plant and as many
+/// for its ideal twin) in a few MB of memory, where holding the rows would take ~120 MB.
+#[test]
+fn a_long_sim_streams_its_rows_to_disk() {
+    let dir = out_dir("long");
+    std::fs::create_dir_all(&dir).unwrap();
+    let scenario = dir.join("long.toml");
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/scenarios/ctc_friction.toml"),
+    )
+    .unwrap()
+    .replace("duration_s = 2.0", "duration_s = 200.0");
+    std::fs::write(&scenario, text).unwrap();
+    let out = dir.join("out");
+    let child = Command::new(env!("CARGO_BIN_EXE_armhil"))
+        .args([
+            "sim",
+            scenario.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut status = 0;
+    // SAFETY: zeroed rusage is a valid out-parameter; wait4 on our own child.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    let waited = unsafe { libc::wait4(child.id() as libc::pid_t, &mut status, 0, &mut usage) };
+    assert_eq!(waited, child.id() as libc::pid_t);
+    assert!(
+        libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0,
+        "status {status}"
+    );
+    let peak_mb = usage.ru_maxrss as f64 / 1024.0;
+    eprintln!("200 s sim: peak RSS {peak_mb:.1} MB");
+    assert!(
+        peak_mb < 60.0,
+        "peak RSS {peak_mb:.1} MB: the rows were held in memory"
+    );
+    for csv in ["trajectory.csv", "trajectory_ideal.csv"] {
+        let rows = std::fs::read_to_string(out.join(csv))
+            .unwrap()
+            .lines()
+            .filter(|l| !l.starts_with('#'))
+            .count();
+        assert_eq!(rows, 1 + 200_001, "{csv}: header + rows");
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -6,8 +6,11 @@ mod run;
 mod setup;
 mod summary;
 
-pub use output::{column_names, format_row, read_trajectory_csv, write_trajectory_csv, CsvTable};
+pub use output::{
+    column_names, format_row, read_trajectory_csv, write_trajectory_csv, CsvTable,
+    TrajectoryCsvWriter,
+};
 pub use plots::write_plots;
-pub use run::{simulate, Row, RunRecord};
+pub use run::{simulate, Row, RunRecord, SimLoop};
 pub use setup::{build, build_for, load, BuiltinController, LoopSettings, SimSetup};
 pub use summary::{RunSummary, SimSummary, SummaryAccumulator};

@@ -45,6 +45,43 @@ pub fn format_row<const N: usize>(row: &Row<N>, line: &mut String) {
     }
 }
 
+/// Writes trajectory.csv row by row, as the run goes (a long run is never held in memory).
+pub struct TrajectoryCsvWriter {
+    out: std::io::BufWriter<std::fs::File>,
+    line: String,
+}
+
+impl TrajectoryCsvWriter {
+    /// Creates `path` with a leading `#` comment line and the header.
+    pub fn create<const N: usize>(
+        path: &Path,
+        comment: &str,
+        with_reference: bool,
+    ) -> std::io::Result<Self> {
+        let mut out = std::io::BufWriter::with_capacity(1 << 20, std::fs::File::create(path)?);
+        writeln!(out, "# {}", comment.replace('\n', " "))?;
+        writeln!(out, "{}", column_names(N, with_reference).join(","))?;
+        Ok(TrajectoryCsvWriter {
+            out,
+            line: String::with_capacity(64 * 8),
+        })
+    }
+
+    pub fn write<const N: usize>(&mut self, row: &Row<N>) -> std::io::Result<()> {
+        self.line.clear();
+        format_row(row, &mut self.line);
+        writeln!(self.out, "{}", self.line)
+    }
+
+    /// Flushes and syncs the file.
+    pub fn finish(self) -> std::io::Result<()> {
+        self.out
+            .into_inner()
+            .map_err(|e| e.into_error())?
+            .sync_all()
+    }
+}
+
 /// Writes the rows with a leading `#` comment line and the header.
 pub fn write_trajectory_csv<const N: usize>(
     path: &Path,
@@ -52,16 +89,11 @@ pub fn write_trajectory_csv<const N: usize>(
     rows: &[Row<N>],
 ) -> std::io::Result<()> {
     let with_reference = rows.first().is_some_and(|r| r.desired.is_some());
-    let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
-    writeln!(out, "# {}", comment.replace('\n', " "))?;
-    writeln!(out, "{}", column_names(N, with_reference).join(","))?;
-    let mut line = String::with_capacity(64 * 8);
+    let mut out = TrajectoryCsvWriter::create::<N>(path, comment, with_reference)?;
     for row in rows {
-        line.clear();
-        format_row(row, &mut line);
-        writeln!(out, "{line}")?;
+        out.write(row)?;
     }
-    out.into_inner().map_err(|e| e.into_error())?.sync_all()
+    out.finish()
 }
 
 /// A CSV table read back: header names and numeric rows.

@@ -37,6 +37,64 @@ pub fn domain_config(domain: &str) -> Result<Config, String> {
     Ok(config)
 }
 
+/// Where iceoryx2 keeps its shared memory.
+const SHM_DIR: &str = "/dev/shm";
+
+/// The domain's node counter (`<domain>..._node...global_mgmt`), which iceoryx2 creates
+/// world-writable (0666: another local user who writes 16 bytes into it makes every later
+/// node creation in the domain fail): made 0600 when this user owns it. Everything else
+/// iceoryx2 creates is 0600 already. Returns the files restricted.
+pub fn restrict_domain_files(domain: &str) -> usize {
+    use std::os::unix::fs::{MetadataExt, PermissionsExt};
+    let uid = unsafe { libc::geteuid() }; // SAFETY: no arguments, cannot fail.
+    let Ok(entries) = std::fs::read_dir(SHM_DIR) else {
+        return 0;
+    };
+    let mut restricted = 0;
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let name = name.to_string_lossy();
+        if !(name.starts_with(domain) && name.ends_with(".global_mgmt")) {
+            continue;
+        }
+        let Ok(meta) = entry.metadata() else { continue };
+        if meta.uid() == uid && meta.mode() & 0o077 != 0 {
+            let ok = std::fs::set_permissions(entry.path(), std::fs::Permissions::from_mode(0o600));
+            restricted += usize::from(ok.is_ok());
+        }
+    }
+    restricted
+}
+
+/// If another user owns the domain's files: that user's name and uid (iceoryx2 then fails
+/// with an `InternalError` that says nothing of it).
+pub fn domain_owner_if_not_us(domain: &str) -> Option<(String, u32)> {
+    use std::os::unix::fs::MetadataExt;
+    let uid = unsafe { libc::geteuid() }; // SAFETY: no arguments, cannot fail.
+    let owner = std::fs::read_dir(SHM_DIR)
+        .ok()?
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().starts_with(domain))
+        .filter_map(|e| e.metadata().ok())
+        .map(|m| m.uid())
+        .chain(std::fs::metadata("/tmp/iceoryx2").ok().map(|m| m.uid()))
+        .find(|owner| *owner != uid)?;
+    Some((user_name(owner), owner))
+}
+
+/// The login name of `uid` (from /etc/passwd), or the number.
+fn user_name(uid: u32) -> String {
+    std::fs::read_to_string("/etc/passwd")
+        .ok()
+        .and_then(|text| {
+            text.lines().find_map(|line| {
+                let fields: Vec<&str> = line.split(':').collect();
+                (fields.get(2) == Some(&uid.to_string().as_str())).then(|| fields[0].to_string())
+            })
+        })
+        .unwrap_or_else(|| uid.to_string())
+}
+
 /// Removes the domain's persistent node counter once no node of the domain is left (it
 /// outlives every process by design). Returns whether something was removed.
 ///

@@ -8,7 +8,10 @@
 mod domain;
 mod liveness;
 
-pub use domain::{domain_config, domain_from_env, remove_domain, DEFAULT_DOMAIN, DOMAIN_ENV};
+pub use domain::{
+    domain_config, domain_from_env, domain_owner_if_not_us, remove_domain, restrict_domain_files,
+    DEFAULT_DOMAIN, DOMAIN_ENV,
+};
 pub use liveness::{cleanup_dead_nodes, peer_state, prefix_holders, PeerState};
 
 use iceoryx2::port::listener::Listener;
@@ -34,6 +37,13 @@ pub enum TransportSetupError {
     /// iceoryx2 could not create the node.
     #[error("cannot create iceoryx2 node {name}: {reason}")]
     Node { name: String, reason: String },
+    /// The domain belongs to another user (see docs/security.md).
+    #[error("permission denied: the iceoryx2 domain {domain:?} belongs to user {owner} (uid {uid}), whose plant and controllers it serves; run as {owner}, or use a domain of your own (--domain or ARMHIL_DOMAIN)")]
+    NotOurDomain {
+        domain: String,
+        owner: String,
+        uid: u32,
+    },
     /// A service exists with another payload type or size: a peer of another armhil wire
     /// version (or a foreign program) uses this prefix.
     #[error("service {service} exists with an incompatible payload (expected {expected}, {size} bytes): is a peer of another armhil wire version using this prefix? ({reason})")]
@@ -80,7 +90,16 @@ fn node(name: &str, domain: &str) -> Result<Node<ipc::Service>, TransportSetupEr
         .config(&config)
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<ipc::Service>()
-        .map_err(|e| err(format!("{e:?}")))?;
+        .map_err(|e| match domain_owner_if_not_us(domain) {
+            Some((owner, uid)) => TransportSetupError::NotOurDomain {
+                domain: domain.to_string(),
+                owner,
+                uid,
+            },
+            None => err(format!("{e:?}")),
+        })?;
+    // No other local user may write the domain's node counter (docs/security.md).
+    restrict_domain_files(domain);
     // Stale shared memory of a killed run goes first.
     let _ = node.try_cleanup_dead_nodes();
     Ok(node)
