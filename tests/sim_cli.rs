@@ -227,6 +227,7 @@ fn help_is_available_for_every_subcommand() {
 /// A long run streams to disk: 200 simulated seconds (200001 rows for the plant and as many
 /// for its ideal twin) in a few MB of memory, where holding the rows would take ~120 MB.
 #[test]
+#[allow(clippy::zombie_processes)] // reaped by wait4, which also gives its peak RSS
 fn a_long_sim_streams_its_rows_to_disk() {
     let dir = out_dir("long");
     std::fs::create_dir_all(&dir).unwrap();
