@@ -334,15 +334,7 @@ fn processes_with(needle: &str) -> Vec<u32> {
 fn the_children_of_armhil_run_stop_when_it_is_killed() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let iso = Isolation::new("orphans");
-    let mut run = Command::new(env!("CARGO_BIN_EXE_armhil"))
-        .args(["run", "--duration", "30"])
-        .args(iso.common_args(&[]))
-        .arg("--out")
-        .arg(&iso.out)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut run = iso.run_at(&iso.out, &["--duration", "30"]);
     std::thread::sleep(Duration::from_millis(1500));
     assert_eq!(
         processes_with(&iso.domain).len(),
@@ -395,15 +387,7 @@ fn run_refuses_an_output_folder_it_cannot_write_at_once() {
 fn a_killed_plant_is_named_by_run_with_its_signal() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let iso = Isolation::new("killedplant");
-    let mut run = Command::new(env!("CARGO_BIN_EXE_armhil"))
-        .args(["run", "--duration", "30"])
-        .args(iso.common_args(&[]))
-        .arg("--out")
-        .arg(&iso.out)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut run = iso.run_at(&iso.out, &["--duration", "30"]);
     std::thread::sleep(Duration::from_millis(1500));
     let plant = processes_with(&iso.domain)
         .into_iter()
@@ -577,13 +561,7 @@ fn a_prefix_in_use_is_refused_naming_the_process() {
     let mut squatter = iso.controller(&[]);
     std::thread::sleep(Duration::from_millis(500));
     let started = Instant::now();
-    let out = Command::new(env!("CARGO_BIN_EXE_armhil"))
-        .arg("run")
-        .args(iso.common_args(&[]))
-        .arg("--out")
-        .arg(&iso.out)
-        .output()
-        .unwrap();
+    let out = iso.run_at(&iso.out, &[]).wait_with_output().unwrap();
     let text = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{text}");
     assert!(
@@ -640,17 +618,7 @@ fn two_runs_started_at_once_on_one_prefix_never_cross_pair() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     for attempt in 0..3 {
         let iso = Isolation::new(&format!("race{attempt}"));
-        let start = |out: &Path| {
-            Command::new(env!("CARGO_BIN_EXE_armhil"))
-                .args(["run", "--mode", "lockstep"])
-                .args(iso.common_args(&[]))
-                .arg("--out")
-                .arg(out)
-                .stdout(Stdio::piped())
-                .stderr(Stdio::piped())
-                .spawn()
-                .unwrap()
-        };
+        let start = |out: &Path| iso.run_at(out, &["--mode", "lockstep"]);
         let (out_a, out_b) = (iso.out.join("a"), iso.out.join("b"));
         let (a, b) = (start(&out_a), start(&out_b));
         let results = [(finish(a, LIMIT), out_a), (finish(b, LIMIT), out_b)];

@@ -60,6 +60,19 @@ impl Isolation {
             .unwrap()
     }
 
+    /// `armhil run` (plant and controller as its children) writing its run folder at `out`.
+    pub fn run_at(&self, out: &Path, extra: &[&str]) -> Child {
+        Command::new(env!("CARGO_BIN_EXE_armhil"))
+            .arg("run")
+            .args(self.common_args(extra))
+            .arg("--out")
+            .arg(out)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    }
+
     pub fn controller(&self, extra: &[&str]) -> Child {
         Command::new(env!("CARGO_BIN_EXE_armhil-controller"))
             .args(self.common_args(extra))
