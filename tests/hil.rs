@@ -316,6 +316,25 @@ fn hil_binaries_have_help_and_refuse_bad_input() {
         assert_eq!(bad.status.code(), Some(2));
         assert!(String::from_utf8_lossy(&bad.stderr).contains("--deadline-us"));
     }
+    // The plant's own options and its exit codes are in its help.
+    let help = Command::new(env!("CARGO_BIN_EXE_armhil-plant"))
+        .arg("--help")
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&help.stdout);
+    for part in [
+        "--out",
+        "--mode",
+        "--duration",
+        "lockstep",
+        "Exit codes",
+        "4 the plant diverged",
+    ] {
+        assert!(
+            text.contains(part),
+            "armhil-plant --help lacks {part:?}:\n{text}"
+        );
+    }
     let help = Command::new(env!("CARGO_BIN_EXE_armhil"))
         .args(["run", "--help"])
         .output()
