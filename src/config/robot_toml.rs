@@ -137,7 +137,8 @@ fn joint(index: usize, j: &JointToml) -> Result<(JointModel, LinkInertia, Placem
     Ok((model, link, dh_frame))
 }
 
-/// Parses the TOML text into a description (not yet validated).
+/// Parses the TOML text into a validated description (every field range-checked; errors
+/// name the field).
 pub(super) fn parse(text: &str, file: &Path) -> Result<RobotDescription, ConfigError> {
     let raw: RobotToml = toml::from_str(text).map_err(|e| ConfigError::Parse {
         file: file.to_path_buf(),

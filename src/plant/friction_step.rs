@@ -2,7 +2,9 @@
 //!
 //! Solves backward Euler for the friction-only flow `M(q) ω̇ = -τ_F(ω)` over a time `k`:
 //! `M (ω⁺ - ω) + k τ_F(ω⁺) = 0`, by Newton with the Jacobian `M + k diag(τ_F')` (or, where the falling Stribeck branch
-//! makes that indefinite, `M + k diag(max(τ_F', 0))`, which stays positive definite) and backtracking on the residual.
+//! makes that indefinite, `M + k diag(max(τ_F', 0))`, which stays positive definite). A full
+//! Newton step is taken when it halves the residual; otherwise an Armijo line search on the
+//! minimised function `Φ(ω⁺) = ½|ω⁺ - ω|²_M + k Σ Ψ_i(ω⁺_i)` (Ψ the friction potential).
 //! Because `τ_F(ω) ω >= 0`, the update never increases kinetic energy and its friction work
 //! `k τ_F(ω⁺)·ω⁺` is never negative, whatever the stiffness of friction near zero velocity.
 

@@ -6,7 +6,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum Integrator {
-    /// Classic 4th-order Runge-Kutta, friction by implicit half-steps around it (Strang).
+    /// Classic 4th-order Runge-Kutta for `(q, q̇)` with the friction torque of the substep's
+    /// implicit (backward-Euler) friction solve held constant over it; not a Strang
+    /// splitting, which let sticking joints creep (README, "The plant step").
     #[default]
     Rk4,
     /// Symplectic (semi-implicit) Euler: `q̇⁺ = q̇ + h q̈`, implicit friction, `q⁺ = q + h q̇⁺`.
