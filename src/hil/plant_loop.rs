@@ -50,6 +50,8 @@ struct LoopClock {
     /// The first tick's deadline (CLOCK_MONOTONIC, ns).
     start_ns: u64,
     wait: TickWait,
+    /// A status line every this many ticks (0: none).
+    status_every: u64,
 }
 
 impl LoopClock {
@@ -60,6 +62,7 @@ impl LoopClock {
             deadline_ns: hil.deadline_us * 1000,
             steps,
             start_ns: 0,
+            status_every: (hil.status_interval_s / period_s).round() as u64,
             wait: if hil.spin_us > 0 {
                 TickWait::SleepThenSpin {
                     spin_ns: hil.spin_us * 1000,
@@ -466,7 +469,7 @@ impl<'a> PlantLoop<'a> {
     }
 
     fn status_line(&self, k: u64) {
-        let every = (self.options.hil.status_interval_s / self.clock.period_s).round() as u64;
+        let every = self.clock.status_every;
         if every > 0 && k > 0 && k.is_multiple_of(every) {
             crate::note!(
                 "armhil-plant: t = {:6.1} s  ticks {}  misses {}  rtt p99 {:.1} us  recorder drops {}",
