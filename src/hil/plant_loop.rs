@@ -204,8 +204,8 @@ impl<'a> PlantLoop<'a> {
         })
     }
 
-    /// Offers state 0 with the HANDSHAKE flag until a controller answers it (either side may
-    /// start first); what the controller sent meanwhile is discarded.
+    /// Offers a HANDSHAKE state (seq [`wire::HANDSHAKE_SEQ`]) until a controller answers it
+    /// (either side may start first); later answers to it are dropped uncounted.
     fn handshake(&mut self) -> Result<(), HilError> {
         let hil = &self.options.hil;
         let started = monotonic_ns();
@@ -220,13 +220,21 @@ impl<'a> PlantLoop<'a> {
                     timeout_ms: hil.startup_timeout_ms,
                 });
             }
-            let flags = self.base_flags | plant_flags::HANDSHAKE;
-            let published = self.publish(0, flags)?;
+            let sample = state_sample(
+                wire::HANDSHAKE_SEQ,
+                0.0,
+                self.setup.plant.measured(),
+                self.base_flags | plant_flags::HANDSHAKE,
+            );
+            let published = self
+                .endpoint
+                .publish_state(sample)
+                .map_err(HilError::Wire)?;
+            let deadline = published + HANDSHAKE_EVERY_NS;
             let wait = self
                 .endpoint
-                .wait_torque(0, published + HANDSHAKE_EVERY_NS, hil.busy_poll);
+                .wait_torque(wire::HANDSHAKE_SEQ, deadline, hil.busy_poll);
             if wait.torque.is_some() {
-                self.endpoint.discard_queued_torques(0);
                 return Ok(());
             }
         }

@@ -474,6 +474,9 @@ impl PlantEndpoint {
             || {
                 while let Ok(Some(sample)) = subscriber.receive() {
                     let t = *sample;
+                    if t.seq == wire::HANDSHAKE_SEQ && seq != wire::HANDSHAKE_SEQ {
+                        continue; // a late answer to a handshake
+                    }
                     if self.foreign(&t) || t.seq > seq {
                         result.invalid += 1;
                     } else if t.seq < seq {
@@ -496,6 +499,9 @@ impl PlantEndpoint {
     pub fn discard_queued_torques(&self, next_seq: u64) -> (u64, u64) {
         let (mut stale, mut invalid) = (0, 0);
         while let Ok(Some(sample)) = self.torque_subscriber.receive() {
+            if sample.seq == wire::HANDSHAKE_SEQ {
+                continue; // a late answer to a handshake
+            }
             if self.foreign(&sample) || sample.seq >= next_seq {
                 invalid += 1;
             } else {

@@ -38,10 +38,15 @@ pub mod plant_flags {
     pub const STOPPING: u32 = 4;
     /// Lockstep mode: the plant waits for every torque, there is no deadline.
     pub const LOCKSTEP: u32 = 8;
-    /// Before the run: "is a controller there?". Answer with any torque of the same seq
-    /// (it is not applied); the run then starts again from seq 0.
+    /// Before the run: "is a controller there?". Answer with any torque of the same seq,
+    /// [`super::HANDSHAKE_SEQ`] (it is not applied); the run then starts from seq 0.
     pub const HANDSHAKE: u32 = 16;
 }
+
+/// The seq of the plant's handshake states: no period has it, so a late answer to a
+/// handshake can never be taken for the answer to a state of the run (the plant drops such
+/// answers without counting them).
+pub const HANDSHAKE_SEQ: u64 = u64::MAX;
 
 /// One plant state, published at the start of each control period.
 #[repr(C)]
