@@ -147,14 +147,7 @@ impl Side for Iox2Pong {
             return false;
         }
         self.2 = Some(s.seq);
-        let t = TorqueSample {
-            abi_version: ABI_VERSION,
-            flags: 0,
-            seq: s.seq,
-            publish_time_ns: 0,
-            compute_time_ns: 0,
-            tau: [0.0; 6],
-        };
+        let t = TorqueSample::answer(s.seq, [0.0; 6], 0);
         self.0.publish_torque(t).unwrap();
         true
     }

@@ -209,12 +209,9 @@ pub unsafe extern "C" fn armhil_wait_state(
                 .endpoint
                 .wait_state(client.last_seq, monotonic_ns() + timeout_us * 1000, false);
         match state {
-            Some(s) if s.abi_version != ABI_VERSION => fail(
+            Some(s) if s.check_abi("this library").is_err() => fail(
                 ARMHIL_E_INCOMPATIBLE,
-                format!(
-                    "the plant speaks wire ABI {} but this library speaks {ABI_VERSION}",
-                    s.abi_version
-                ),
+                s.check_abi("this library").unwrap_err(),
             ),
             Some(s) => {
                 client.last_seq = Some(s.seq);
@@ -252,15 +249,9 @@ pub unsafe extern "C" fn armhil_send_torque(
         }
         // SAFETY: valid per the contract.
         let (client, tau) = unsafe { (&mut *client, std::slice::from_raw_parts(tau, JOINTS)) };
-        let mut sample = TorqueSample {
-            abi_version: ABI_VERSION,
-            flags: 0,
-            seq,
-            publish_time_ns: 0,
-            compute_time_ns,
-            tau: [0.0; JOINTS],
-        };
-        sample.tau.copy_from_slice(tau);
+        let mut torques = [0.0; JOINTS];
+        torques.copy_from_slice(tau);
+        let sample = TorqueSample::answer(seq, torques, compute_time_ns);
         match client.endpoint.publish_torque(sample) {
             Ok(()) => ARMHIL_OK,
             Err(e) => fail(ARMHIL_E_SEND, e),

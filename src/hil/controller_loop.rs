@@ -7,7 +7,7 @@ use crate::control::Controller;
 use crate::dynamics::JointVector;
 use crate::timing::{self, monotonic_ns, RtOptions};
 use crate::transport::{self, ControllerEndpoint, PeerState};
-use crate::wire::{self, plant_flags, TorqueSample, ABI_VERSION, JOINTS};
+use crate::wire::{self, plant_flags, TorqueSample, JOINTS};
 
 use super::HilError;
 
@@ -201,26 +201,14 @@ pub fn run_controller<C: Controller<JOINTS>>(
                 },
             );
         };
-        if state.abi_version != ABI_VERSION {
-            return Err(HilError::Wire(format!(
-                "the plant speaks wire ABI {} but this controller speaks {ABI_VERSION}",
-                state.abi_version
-            )));
-        }
+        state.check_abi("this controller").map_err(HilError::Wire)?;
         let started = monotonic_ns();
         let tau = controller.update(
             state.sim_time_s,
             &JointVector::from(state.q),
             &JointVector::from(state.qd),
         );
-        let mut sample = TorqueSample {
-            abi_version: ABI_VERSION,
-            flags: 0,
-            seq: state.seq,
-            publish_time_ns: 0,
-            compute_time_ns: monotonic_ns() - started,
-            tau: tau.into(),
-        };
+        let mut sample = TorqueSample::answer(state.seq, tau.into(), monotonic_ns() - started);
         inject(options.inject, state.seq, &mut sample, &mut fault_fired);
         if matches!(options.inject, Some(FaultInjection::Flood { from }) if state.seq >= from) {
             for back in (1..=5).rev() {

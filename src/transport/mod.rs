@@ -598,14 +598,7 @@ impl ControllerEndpoint {
                     }
                 }
                 if let Some(seq) = handshake.take() {
-                    let _ = self.publish_torque(TorqueSample {
-                        abi_version: ABI_VERSION,
-                        flags: 0,
-                        seq,
-                        publish_time_ns: 0,
-                        compute_time_ns: 0,
-                        tau: [0.0; wire::JOINTS],
-                    });
+                    let _ = self.publish_torque(TorqueSample::answer(seq, [0.0; wire::JOINTS], 0));
                 }
                 newest.is_some()
             },

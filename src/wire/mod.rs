@@ -76,7 +76,7 @@ pub struct StateSample {
 pub struct TorqueSample {
     /// [`ABI_VERSION`].
     pub abi_version: u32,
-    /// Reserved, 0.
+    /// The run token (0: none; see docs/wire.md): set by the sending endpoint.
     pub flags: u32,
     /// `seq` of the state this torque answers.
     pub seq: u64,
@@ -86,6 +86,36 @@ pub struct TorqueSample {
     pub compute_time_ns: u64,
     /// Joint torques to hold over the period, N m.
     pub tau: [f64; JOINTS],
+}
+
+impl StateSample {
+    /// `Err` with a message naming both versions when the plant speaks another wire ABI
+    /// (`side`: who is asking, e.g. "this controller").
+    pub fn check_abi(&self, side: &str) -> Result<(), String> {
+        if self.abi_version == ABI_VERSION {
+            Ok(())
+        } else {
+            Err(format!(
+                "the plant speaks wire ABI {} but {side} speaks {ABI_VERSION}",
+                self.abi_version
+            ))
+        }
+    }
+}
+
+impl TorqueSample {
+    /// The answer to state `seq`: `tau` (N m) held over its period, computed in
+    /// `compute_time_ns`. The endpoint sets the publish time and the run token.
+    pub fn answer(seq: u64, tau: [f64; JOINTS], compute_time_ns: u64) -> Self {
+        TorqueSample {
+            abi_version: ABI_VERSION,
+            flags: 0,
+            seq,
+            publish_time_ns: 0,
+            compute_time_ns,
+            tau,
+        }
+    }
 }
 
 /// The settings every peer must use when it opens or creates the services (whoever creates a
