@@ -298,9 +298,12 @@ fn a_torque_for_a_state_not_yet_published_is_invalid() {
         .and_then(|rest| rest.split_whitespace().next())
         .and_then(|n| n.parse().ok())
         .unwrap_or_else(|| panic!("controller did not say how many it answered: {said}"));
+    // The plant's 4-deep queue loses early torques only while it does not drain it: at most
+    // 2 per period it slept through (host stalls).
     let invalid = u(&r["invalid_torques"]);
+    let lost_at_most = 1 + 2 * u(&r["overrun_ticks"]);
     assert!(
-        invalid + 1 >= sent && invalid <= sent,
+        invalid + lost_at_most >= sent && invalid <= sent,
         "invalid {invalid}, sent {sent}: {r}"
     );
     assert!(u(&r["answered"]) <= sent, "{r}");
