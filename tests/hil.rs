@@ -140,7 +140,10 @@ fn killed_controller_faults_the_plant_safely_and_a_restarted_one_reconnects() {
     // second is controlled (a host stall of the VM may brake a few ticks there too).
     let last_second = &csv.rows[csv.rows.len() - 1000..];
     let controlled = last_second.iter().filter(|r| r[faulted] == 0.0).count();
-    assert!(controlled > 900, "{controlled} of the last 1000 ticks controlled");
+    assert!(
+        controlled > 900,
+        "{controlled} of the last 1000 ticks controlled"
+    );
     iso.assert_clean();
 }
 

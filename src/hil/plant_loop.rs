@@ -289,7 +289,12 @@ impl<'a> PlantLoop<'a> {
             return k;
         }
         if self.misses.missed_many(behind) == MissEvent::Faulted {
-            self.enter_fault(k, "the plant slept through", behind);
+            self.enter_fault(
+                k,
+                format_args!(
+                    "the plant slept through {behind} ticks (its process or host stalled)"
+                ),
+            );
         }
         let mut k = k;
         for _ in 0..behind {
@@ -362,8 +367,10 @@ impl<'a> PlantLoop<'a> {
                 if self.misses.missed() == MissEvent::Faulted {
                     self.enter_fault(
                         k,
-                        "consecutive deadline misses",
-                        u64::from(self.misses.consecutive()),
+                        format_args!(
+                            "{} consecutive deadline misses (controller dead or stalled)",
+                            self.misses.consecutive()
+                        ),
                     );
                 }
                 let held = match self.options.hil.on_miss {
@@ -422,10 +429,10 @@ impl<'a> PlantLoop<'a> {
         }
     }
 
-    fn enter_fault(&mut self, k: u64, why: &str, count: u64) {
+    fn enter_fault(&mut self, k: u64, why: std::fmt::Arguments) {
         self.counters.faults_entered += 1;
         crate::note!(
-            "armhil-plant: {why} {count} ticks at t = {:.3} s: controller dead or stalled; braking (holding position)",
+            "armhil-plant: {why} at t = {:.3} s: braking (holding position)",
             self.clock.time(k)
         );
         // Off the hot path from here on (we are braked): clear what a dead peer left.
