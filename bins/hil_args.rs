@@ -9,12 +9,6 @@ use clap::{Args, ValueEnum};
 
 use armhil::config::{self, ConfigError, HilMode, RobotDescription, Scenario};
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum ModeArg {
-    Realtime,
-    Lockstep,
-}
-
 #[derive(Args, Clone, Debug)]
 pub struct HilArgs {
     /// Scenario file (configs/scenarios/*.toml); the built-in ctc_friction scenario when absent.
@@ -32,7 +26,7 @@ pub struct HilArgs {
     pub domain: String,
     /// Override the scenario's [hil] mode.
     #[arg(long, value_enum)]
-    pub mode: Option<ModeArg>,
+    pub mode: Option<HilMode>,
     /// Override the scenario's duration, s.
     #[arg(long)]
     pub duration: Option<f64>,
@@ -62,10 +56,7 @@ impl HilArgs {
         let (mut scenario, origin) = config::load_scenario(self.scenario.as_deref())?;
         let h = &mut scenario.hil;
         if let Some(mode) = self.mode {
-            h.mode = match mode {
-                ModeArg::Realtime => HilMode::Realtime,
-                ModeArg::Lockstep => HilMode::Lockstep,
-            };
+            h.mode = mode;
         }
         if let Some(d) = self.deadline_us {
             h.deadline_us = d;
@@ -77,12 +68,7 @@ impl HilArgs {
             h.busy_poll = true;
         }
         if self.no_rt {
-            h.plant_cpu = None;
-            h.controller_cpu = None;
-            h.plant_priority = None;
-            h.controller_priority = None;
-            h.lock_memory = false;
-            h.cpu_dma_latency = false;
+            *h = h.clone().without_rt();
         }
         if self.plant_cpu.is_some() {
             h.plant_cpu = self.plant_cpu;
@@ -182,15 +168,8 @@ impl HilArgs {
         args.extend(["--run-token".into(), self.run_token.to_string().into()]);
         args.extend(["--domain".into(), self.domain.clone().into()]);
         if let Some(m) = self.mode {
-            args.extend([
-                "--mode".into(),
-                if m == ModeArg::Realtime {
-                    "realtime"
-                } else {
-                    "lockstep"
-                }
-                .into(),
-            ]);
+            let name = m.to_possible_value().expect("every mode has a name");
+            args.extend(["--mode".into(), name.get_name().into()]);
         }
         let mut push = |flag: &str, value: Option<String>| {
             if let Some(v) = value {

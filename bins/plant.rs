@@ -17,8 +17,8 @@ use hil_args::{exit, HilArgs};
 #[command(
     name = "armhil-plant",
     version,
-    after_help = "The plant's own options: --out DIR (where trajectory.csv, report.json, *.hgrm and \
-latency.png go; default out/<scenario>-hil), --mode realtime|lockstep (lockstep waits for every \
+    after_help = "The plant's own options: --out DIR (a new or empty folder for trajectory.csv, \
+report.json, *.hgrm and latency.png; default a new out/<scenario>-hil/<run id>/), --mode realtime|lockstep (lockstep waits for every \
 torque and is bit-identical to `armhil sim`), --duration S (simulated seconds).\n\n\
 Exit codes: 0 PASS (deadlines met, plant sane, recording complete), 1 FAIL (compliance below \
 --require, bad torques, braked ticks, interrupted, recording failed), 2 bad input, 3 no \

@@ -36,13 +36,7 @@ fn main() -> std::process::ExitCode {
     let options = armhil::hil::ControllerRunOptions {
         domain,
         prefix: prefix.clone(),
-        hil: armhil::config::HilConfig {
-            controller_cpu: None,
-            controller_priority: None,
-            lock_memory: false,
-            cpu_dma_latency: false,
-            ..Default::default()
-        },
+        hil: armhil::config::HilConfig::default().without_rt(),
         inject: None,
         run_token: 0,
     };

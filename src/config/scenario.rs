@@ -43,7 +43,9 @@ pub struct Scenario {
 
 /// Realtime: the plant owns a 1 kHz clock and a deadline. Lockstep: the plant waits for every
 /// torque, as fast as the pair can go (bit-identical to `armhil sim`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize, Default)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize, Default, clap::ValueEnum,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum HilMode {
     #[default]
@@ -95,6 +97,22 @@ pub struct HilConfig {
     pub startup_timeout_ms: u64,
     /// One status line per this many seconds of run time (0: none).
     pub status_interval_s: f64,
+}
+
+impl HilConfig {
+    /// The same without real-time settings: no pinning, no SCHED_FIFO, no mlockall, no
+    /// PM-QoS (`--no-rt`; for a process that applies its own, or shares the cores).
+    pub fn without_rt(self) -> Self {
+        HilConfig {
+            plant_cpu: None,
+            controller_cpu: None,
+            plant_priority: None,
+            controller_priority: None,
+            lock_memory: false,
+            cpu_dma_latency: false,
+            ..self
+        }
+    }
 }
 
 impl Default for HilConfig {

@@ -19,8 +19,6 @@ pub use report::{HilReport, LatencySummary, StopReason, TickCounters, Verdict};
 pub enum HilError {
     #[error(transparent)]
     Transport(#[from] crate::transport::TransportSetupError),
-    #[error("{0}")]
-    Config(String),
     #[error("{path}: {source}")]
     Io {
         path: std::path::PathBuf,
@@ -64,15 +62,7 @@ pub fn serve<C: crate::control::Controller<{ crate::wire::JOINTS }>>(
     prefix: &str,
     controller: &mut C,
 ) -> Result<ControllerExit, HilError> {
-    let hil = crate::config::HilConfig {
-        plant_cpu: None,
-        controller_cpu: None,
-        plant_priority: None,
-        controller_priority: None,
-        lock_memory: false,
-        cpu_dma_latency: false,
-        ..Default::default()
-    };
+    let hil = crate::config::HilConfig::default().without_rt();
     run_controller(
         controller,
         &ControllerRunOptions {
