@@ -8,8 +8,7 @@ use clap::{Parser, Subcommand};
 use armhil::config::{self, ConfigError};
 use armhil::eval;
 
-#[path = "hil_args.rs"]
-mod hil_args;
+use armhil::hil_args;
 mod run_command;
 mod sim_command;
 

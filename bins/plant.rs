@@ -5,8 +5,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 
-#[path = "hil_args.rs"]
-mod hil_args;
+use armhil::hil_args;
 
 use hil_args::{exit, HilArgs};
 

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitCode, ExitStatus};
 use std::time::Duration;
 
-use crate::hil_args::{exit, HilArgs};
+use armhil::hil_args::{exit, HilArgs};
 
 fn sibling(name: &str) -> PathBuf {
     let exe = std::env::current_exe().unwrap_or_else(|_| PathBuf::from(name));
@@ -114,7 +114,7 @@ pub fn run(hil: &HilArgs, out: Option<&Path>) -> ExitCode {
         }
     }
     let writable = out.map_or_else(
-        || crate::hil_args::default_out_parent(&scenario),
+        || armhil::hil_args::default_out_parent(&scenario),
         Path::to_path_buf,
     );
     if let Err(e) = check_output_folder(&writable) {

@@ -13,6 +13,7 @@ pub mod exit_code;
 pub mod ffi;
 pub mod friction;
 pub mod hil;
+pub mod hil_args;
 pub mod model;
 pub mod plant;
 pub mod record;

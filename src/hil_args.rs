@@ -1,13 +1,12 @@
-//! Command-line options shared by armhil-plant, armhil-controller and `armhil run`.
-// Each binary uses a different part of this module.
-#![allow(dead_code)]
+//! Command-line options shared by armhil-plant, armhil-controller and `armhil run`: one
+//! definition, one set of overrides, one validation after them.
 
 use std::ffi::OsString;
 use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 
-use armhil::config::{self, ConfigError, HilMode, RobotDescription, Scenario};
+use crate::config::{self, ConfigError, HilMode, RobotDescription, Scenario};
 
 #[derive(Args, Clone, Debug)]
 pub struct HilArgs {
@@ -22,7 +21,7 @@ pub struct HilArgs {
     #[arg(long, default_value_t = 0)]
     pub run_token: u32,
     /// iceoryx2 domain (file-name prefix of its shared memory); peers must use the same one.
-    #[arg(long, env = "ARMHIL_DOMAIN", default_value = armhil::transport::DEFAULT_DOMAIN)]
+    #[arg(long, env = "ARMHIL_DOMAIN", default_value = crate::transport::DEFAULT_DOMAIN)]
     pub domain: String,
     /// Override the scenario's [hil] mode.
     #[arg(long, value_enum)]
@@ -105,7 +104,7 @@ impl HilArgs {
             )
             .in_file(&origin));
         }
-        armhil::wire::validate_prefix(self.prefix()).map_err(|reason| {
+        crate::wire::validate_prefix(self.prefix()).map_err(|reason| {
             config::FieldError {
                 field: "--prefix".into(),
                 value: format!("{:?}", self.prefix()),
@@ -113,7 +112,7 @@ impl HilArgs {
             }
             .in_file(&origin)
         })?;
-        armhil::transport::domain_config(&self.domain).map_err(|reason| {
+        crate::transport::domain_config(&self.domain).map_err(|reason| {
             config::FieldError {
                 field: "--domain".into(),
                 value: format!("{:?}", self.domain),
@@ -124,14 +123,14 @@ impl HilArgs {
         // The same checks as the file's, on the overridden values.
         scenario.validate().map_err(|e| e.in_file(&origin))?;
         let robot = scenario.load_robot()?;
-        if robot.dof() != armhil::wire::JOINTS {
+        if robot.dof() != crate::wire::JOINTS {
             return Err(ConfigError::Unsupported {
                 file: origin.clone(),
                 what: format!(
                     "{} joints over the wire (ABI v{} carries {})",
                     robot.dof(),
-                    armhil::wire::ABI_VERSION,
-                    armhil::wire::JOINTS
+                    crate::wire::ABI_VERSION,
+                    crate::wire::JOINTS
                 ),
             });
         }
@@ -143,13 +142,13 @@ impl HilArgs {
     pub fn load_setup(
         &self,
         tool: &str,
-    ) -> Result<(Scenario, armhil::sim::SimSetup<6>), std::process::ExitCode> {
+    ) -> Result<(Scenario, crate::sim::SimSetup<6>), std::process::ExitCode> {
         let bad = |e: &dyn std::fmt::Display| {
-            armhil::note!("{tool}: error: {e}");
+            crate::note!("{tool}: error: {e}");
             std::process::ExitCode::from(exit::BAD_INPUT)
         };
         let (scenario, robot, origin) = self.load().map_err(|e| bad(&e))?;
-        let setup = armhil::sim::build_for::<6>(&scenario, robot, &origin).map_err(|e| bad(&e))?;
+        let setup = crate::sim::build_for::<6>(&scenario, robot, &origin).map_err(|e| bad(&e))?;
         Ok((scenario, setup))
     }
 
@@ -199,5 +198,5 @@ pub fn default_out_parent(scenario: &Scenario) -> PathBuf {
     PathBuf::from("out").join(format!("{}-hil", scenario.name))
 }
 
-/// The exit codes (one table for every binary: `armhil::exit_code`).
-pub use armhil::exit_code as exit;
+/// The exit codes (one table for every binary: `crate::exit_code`).
+pub use crate::exit_code as exit;
