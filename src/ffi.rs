@@ -9,8 +9,8 @@ use std::ffi::{c_char, c_int, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use crate::config;
-use crate::dynamics::{self, JointVector, Workspace};
-use crate::model::RobotModel;
+use crate::control::{Formulation, MathematicalModel};
+use crate::dynamics::JointVector;
 use crate::timing::monotonic_ns;
 use crate::transport::{ControllerEndpoint, PeerState, TransportSetupError};
 use crate::wire::{self, StateSample, TorqueSample, ABI_VERSION, JOINTS};
@@ -288,11 +288,9 @@ pub unsafe extern "C" fn armhil_disconnect(client: *mut ArmhilClient) {
     }
 }
 
-/// A robot model with its workspace.
-pub struct ArmhilModel {
-    model: RobotModel<JOINTS>,
-    ws: Workspace<JOINTS>,
-}
+/// A robot model with its workspace: the controller-side model every controller uses
+/// (recursive formulation).
+pub type ArmhilModel = MathematicalModel<JOINTS>;
 
 /// Loads a 6-joint robot description (.toml or .urdf); NULL loads the built-in IRB 120.
 ///
@@ -323,9 +321,9 @@ pub unsafe extern "C" fn armhil_model_load(
             Ok(m) => m,
             Err(e) => return fail(ARMHIL_E_MODEL, e),
         };
-        let ws = Workspace::new(&model);
+        let model = MathematicalModel::new(model, Formulation::Recursive);
         // SAFETY: `out` is valid per the contract.
-        unsafe { *out = Box::into_raw(Box::new(ArmhilModel { model, ws })) };
+        unsafe { *out = Box::into_raw(Box::new(model)) };
         ARMHIL_OK
     })
 }
@@ -353,7 +351,7 @@ pub unsafe extern "C" fn armhil_model_inverse_dynamics(
         }
         // SAFETY: valid per the contract.
         let m = unsafe { &mut *model };
-        let result = dynamics::rnea(&m.model, &mut m.ws, &vector(q), &vector(qd), &vector(qdd));
+        let result = m.inverse_dynamics(&vector(q), &vector(qd), &vector(qdd));
         // SAFETY: `tau` holds 6 doubles.
         unsafe { std::slice::from_raw_parts_mut(tau, JOINTS) }.copy_from_slice(result.as_slice());
         ARMHIL_OK
@@ -376,7 +374,7 @@ pub unsafe extern "C" fn armhil_model_gravity(
         }
         // SAFETY: valid per the contract.
         let m = unsafe { &mut *model };
-        let result = dynamics::gravity(&m.model, &mut m.ws, &vector(q));
+        let result = m.gravity(&vector(q));
         // SAFETY: `tau` holds 6 doubles.
         unsafe { std::slice::from_raw_parts_mut(tau, JOINTS) }.copy_from_slice(result.as_slice());
         ARMHIL_OK
