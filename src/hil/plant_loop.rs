@@ -277,10 +277,10 @@ impl<'a> PlantLoop<'a> {
         Ok(())
     }
 
-    /// Sleeps until tick `k`'s deadline. Ticks the plant slept through (an overrun: the host
-    /// stalled it) are integrated with the held torque and recorded as misses; they count
-    /// toward the fault like any miss, and a stall past the threshold brakes at once. Returns
-    /// the tick to run now.
+    /// Ticks the plant slept through (an overrun: its process or the host stalled) are
+    /// recorded as misses and integrated with the held torque, or braked once faulted; they
+    /// count toward the fault like any miss, and a stall past the threshold brakes at once,
+    /// before the first of them. Returns the tick to run now.
     fn catch_up(&mut self, k: u64, woke_ns: u64) -> u64 {
         let deadline = self.clock.tick_deadline(k);
         let behind =
