@@ -13,10 +13,11 @@ use std::path::Path;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 
-use armhil::config::{self, Scenario};
+use armhil::config;
 use armhil::control::{Controller, Trajectory};
 use armhil::dynamics::JointVector;
 use armhil::plant::{Plant, PlantOptions};
+use armhil::scenario::Scenario;
 use armhil::sim;
 
 fn scenario(name: &str) -> Scenario {
@@ -42,7 +43,7 @@ fn plant_step(c: &mut Criterion) {
             JointVector::zeros(),
         );
         // Torques of the paper's CTC run, recorded once: realistic velocities and stick/slip.
-        let setup = sim::build::<6>(&scenario("ctc_friction"), model.clone()).unwrap();
+        let setup = armhil::scenario::build::<6>(&scenario("ctc_friction"), model.clone()).unwrap();
         let mut controller = setup.controller;
         let trajectory = Trajectory::<6>::paper_eq24();
         let mut torques = Vec::new();
@@ -89,7 +90,7 @@ fn sim_throughput(c: &mut Criterion) {
         let model = config::load_model::<6>(&config::irb120_config_path()).unwrap();
         group.bench_function(name, |b| {
             b.iter_batched(
-                || sim::build::<6>(&sc, model.clone()).unwrap(),
+                || armhil::scenario::build::<6>(&sc, model.clone()).unwrap(),
                 |mut setup| {
                     black_box(
                         sim::simulate(

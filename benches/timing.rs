@@ -21,6 +21,10 @@ use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
+/// The tests' domain cleanup (test-only code: it removes a domain this program owns).
+#[path = "../tests/common/domain.rs"]
+mod domain;
+
 use armhil::timing::{self, monotonic_ns, LatencyHistogram, RtOptions, TickWait};
 use armhil::transport::{ControllerEndpoint, PlantEndpoint};
 use armhil::wire::{plant_flags, StateSample, TorqueSample, ABI_VERSION};
@@ -114,7 +118,7 @@ impl Side for Iox2Ping {
         };
         let published = self.0.publish_state(s).unwrap();
         let w = self.0.wait_torque(seq, published + 1_000_000_000, self.1);
-        assert!(w.torque.is_some(), "no answer in 1 s");
+        assert!(w.sample.is_some(), "no answer in 1 s");
     }
     fn stop(&mut self) {
         let s = StateSample {
@@ -139,10 +143,12 @@ impl Side for Iox2Pong {
     }
     fn stop(&mut self) {}
     fn pong(&mut self) -> bool {
-        let (s, _) = self
+        let wait = self
             .0
             .wait_state(self.2, monotonic_ns() + 10_000_000_000, self.1);
-        let Some(s) = s else { return false };
+        let Some((s, _)) = wait.sample else {
+            return false;
+        };
         if s.flags & plant_flags::STOPPING != 0 {
             return false;
         }
@@ -712,7 +718,7 @@ fn main() {
             .iter()
             .filter(|h| h.name.ends_with("cores 0/1"))
             .collect();
-        timing::plot_percentiles(
+        armhil::plot::plot_percentiles(
             &out.join(&png),
             &format!("Round trip, {label}, cores 0/1"),
             &cross,
@@ -776,7 +782,8 @@ fn main() {
         "÷ baseline p99.9",
     );
     let all: Vec<&LatencyHistogram> = std::iter::once(&baseline).chain(jitter.iter()).collect();
-    timing::plot_percentiles(&out.join("jitter.png"), "Wake-up lateness at 1 kHz", &all).unwrap();
+    armhil::plot::plot_percentiles(&out.join("jitter.png"), "Wake-up lateness at 1 kHz", &all)
+        .unwrap();
     md += "\n![jitter](jitter.png)\n\n";
     for h in &all {
         write_hgrm(&out, h);
@@ -830,5 +837,5 @@ fn main() {
     std::fs::write(out.join("timing.md"), &md).unwrap();
     println!("{md}");
     println!("wrote {}", out.join("timing.md").display());
-    armhil::transport::remove_domain(DOMAIN);
+    domain::remove_domain(DOMAIN);
 }

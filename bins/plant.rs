@@ -55,7 +55,7 @@ fn main() -> ExitCode {
         options.hil.mode,
         scenario.duration_s
     );
-    match armhil::hil::run_plant(setup, &options) {
+    match armhil::hil::run_plant(setup.into_plant_side(), &options) {
         Ok(report) => {
             armhil::say!("{}", report.text());
             let folder = std::path::Path::new(&report.recording_path).parent();

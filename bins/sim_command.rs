@@ -4,16 +4,20 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-use armhil::config::{ConfigError, RobotDescription, Scenario};
+use armhil::config::{ConfigError, RobotDescription};
 use armhil::control::Controller;
-use armhil::sim::{self, RunSummary, SimSetup, SimSummary, SummaryAccumulator};
+use armhil::record::{
+    Row, RunRecord, RunSummary, SimSummary, SummaryAccumulator, TrajectoryCsvWriter,
+};
+use armhil::scenario::{Scenario, SimSetup};
+use armhil::sim;
 
 /// The plots show at most this many rows per run (every k-th of a longer one); the CSV has
 /// them all, streamed as the run goes.
 const MAX_PLOTTED_ROWS: usize = 20_000;
 
 pub fn run(scenario_path: Option<&Path>, out: Option<&Path>, plots: bool) -> ExitCode {
-    let (scenario, origin) = match armhil::config::load_scenario(scenario_path) {
+    let (scenario, origin) = match armhil::scenario::load_scenario(scenario_path) {
         Ok(x) => x,
         Err(e) => return super::bad_input(e),
     };
@@ -33,21 +37,21 @@ pub fn run(scenario_path: Option<&Path>, out: Option<&Path>, plots: bool) -> Exi
 /// What one simulated model leaves behind: its CSV, as it goes, its summary, and a
 /// decimated copy of its rows for the plots.
 struct Track<const N: usize> {
-    csv: sim::TrajectoryCsvWriter,
+    csv: TrajectoryCsvWriter,
     summary: SummaryAccumulator<N>,
-    plotted: Vec<sim::Row<N>>,
+    plotted: Vec<Row<N>>,
 }
 
 impl<const N: usize> Track<N> {
     fn create(path: &Path, comment: &str, with_reference: bool) -> std::io::Result<Self> {
         Ok(Track {
-            csv: sim::TrajectoryCsvWriter::create::<N>(path, comment, with_reference)?,
+            csv: TrajectoryCsvWriter::create::<N>(path, comment, with_reference)?,
             summary: SummaryAccumulator::new(),
             plotted: Vec::new(),
         })
     }
 
-    fn add(&mut self, k: usize, row: &sim::Row<N>, plot_every: usize) -> std::io::Result<()> {
+    fn add(&mut self, k: usize, row: &Row<N>, plot_every: usize) -> std::io::Result<()> {
         self.summary.add(row);
         if k.is_multiple_of(plot_every) {
             self.plotted.push(*row);
@@ -56,9 +60,9 @@ impl<const N: usize> Track<N> {
     }
 
     /// Closes the CSV; the summary and the plotted rows of the run.
-    fn finish(self, run: &sim::SimLoop<N>) -> std::io::Result<(RunSummary, sim::RunRecord<N>)> {
+    fn finish(self, run: &sim::SimLoop<N>) -> std::io::Result<(RunSummary, RunRecord<N>)> {
         self.csv.finish()?;
-        let record = sim::RunRecord {
+        let record = RunRecord {
             rows: self.plotted,
             faults: *run.faults(),
             friction_work: *run.friction_work(),
@@ -83,7 +87,7 @@ fn run_for<const N: usize>(
         ideal_plant,
         mut controller,
         settings,
-    } = match sim::build_for::<N>(scenario, robot, origin) {
+    } = match armhil::scenario::build_for::<N>(scenario, robot, origin) {
         Ok(s) => s,
         Err(e) => return super::bad_input(e),
     };
@@ -122,36 +126,19 @@ fn run_for<const N: usize>(
         None => None,
     };
     let mut plant_run = sim::SimLoop::new(&mut plant, &mut controller, &settings);
-    let mut max_abs_diff = [0.0_f64; N];
-    let duration = settings.duration_s;
-    let mut last_print = Instant::now();
-    let mut plant_wall = std::time::Duration::ZERO;
-    let mut k = 0usize;
-    loop {
-        let started = Instant::now();
-        let Some(row) = plant_run.next_row() else {
-            break;
-        };
-        plant_wall += started.elapsed();
-        if let Err(e) = track.add(k, &row, plot_every) {
-            return io_failure(&csv, e);
+    let streamed = match stream(&mut plant_run, &mut track, ideal.as_mut(), plot_every) {
+        Ok(s) => s,
+        Err((path, e)) => {
+            return io_failure(
+                if path == Side::Plant {
+                    &csv
+                } else {
+                    &ideal_csv
+                },
+                e,
+            )
         }
-        if let Some((ideal_track, ideal_run)) = ideal.as_mut() {
-            let ideal_row = ideal_run.next_row().expect("the twin has as many periods");
-            for i in 0..N {
-                max_abs_diff[i] = max_abs_diff[i].max((row.q[i] - ideal_row.q[i]).abs());
-            }
-            if let Err(e) = ideal_track.add(k, &ideal_row, plot_every) {
-                return io_failure(&ideal_csv, e);
-            }
-        }
-        if k % 100 == 99 && last_print.elapsed().as_secs_f64() >= 0.25 {
-            armhil::note!("  t = {:.2} / {duration:.2} s", row.t);
-            last_print = Instant::now();
-        }
-        k += 1;
-    }
-    let wall_time_s = plant_wall.as_secs_f64();
+    };
     let (plant_summary, record) = match track.finish(&plant_run) {
         Ok(x) => x,
         Err(e) => return io_failure(&csv, e),
@@ -167,6 +154,7 @@ fn run_for<const N: usize>(
         },
         None => None,
     };
+    let (max_abs_diff, wall_time_s) = streamed;
     let summary = SimSummary {
         scenario: name.clone(),
         duration_s: settings.duration_s,
@@ -184,7 +172,7 @@ fn run_for<const N: usize>(
     }
     written.push(summary_path);
     if plots {
-        match sim::write_plots(out_dir, &record, ideal.as_ref().map(|(_, r)| r)) {
+        match armhil::plot::write_plots(out_dir, &record, ideal.as_ref().map(|(_, r)| r)) {
             Ok(paths) => written.extend(paths),
             Err(e) => {
                 armhil::note!("armhil sim: error: plots: {e}");
@@ -199,6 +187,60 @@ fn run_for<const N: usize>(
     if let Err(e) = folder.complete(&[]) {
         return io_failure(out_dir, e);
     }
+    diverged_exit(&summary).unwrap_or(ExitCode::SUCCESS)
+}
+
+/// Which run's CSV failed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Side {
+    Plant,
+    Ideal,
+}
+
+/// Runs the plant (and its ideal twin, period by period beside it) to the end, streaming
+/// both CSVs, with a progress line every 0.25 s. Returns the largest |q_plant - q_ideal| per
+/// joint (rad) and the plant's wall time (s).
+fn stream<const N: usize>(
+    plant_run: &mut sim::SimLoop<N>,
+    track: &mut Track<N>,
+    mut ideal: Option<&mut (Track<N>, sim::SimLoop<N>)>,
+    plot_every: usize,
+) -> Result<([f64; N], f64), (Side, std::io::Error)> {
+    let mut max_abs_diff = [0.0_f64; N];
+    let mut last_print = Instant::now();
+    let mut plant_wall = std::time::Duration::ZERO;
+    let duration = plant_run.duration_s();
+    let mut k = 0usize;
+    loop {
+        let started = Instant::now();
+        let Some(row) = plant_run.next_row() else {
+            break;
+        };
+        plant_wall += started.elapsed();
+        track
+            .add(k, &row, plot_every)
+            .map_err(|e| (Side::Plant, e))?;
+        if let Some((ideal_track, ideal_run)) = ideal.as_deref_mut() {
+            let ideal_row = ideal_run.next_row().expect("the twin has as many periods");
+            for i in 0..N {
+                max_abs_diff[i] = max_abs_diff[i].max((row.q[i] - ideal_row.q[i]).abs());
+            }
+            ideal_track
+                .add(k, &ideal_row, plot_every)
+                .map_err(|e| (Side::Ideal, e))?;
+        }
+        if k % 100 == 99 && last_print.elapsed().as_secs_f64() >= 0.25 {
+            armhil::note!("  t = {:.2} / {duration:.2} s", row.t);
+            last_print = Instant::now();
+        }
+        k += 1;
+    }
+    Ok((max_abs_diff, plant_wall.as_secs_f64()))
+}
+
+/// Exit code 4 with a message naming the run whose integration broke down, if one did.
+fn diverged_exit(summary: &SimSummary) -> Option<ExitCode> {
+    let largest = |v: &[f64]| v.iter().fold(0.0_f64, |a, b| a.max(*b));
     for (label, run) in std::iter::once(("plant", &summary.plant))
         .chain(summary.ideal_model.iter().map(|i| ("ideal model", i)))
     {
@@ -206,13 +248,13 @@ fn run_for<const N: usize>(
             armhil::note!(
                 "armhil sim: DIVERGED: the {label}'s integration broke down ({} state resets, max |q| {:.3e} rad, max |qd| {:.3e} rad/s): these results are not physical",
                 run.faults.state_resets,
-                run.max_abs_q_rad.iter().fold(0.0_f64, |a, b| a.max(*b)),
-                run.max_abs_qd_rad_s.iter().fold(0.0_f64, |a, b| a.max(*b)),
+                largest(&run.max_abs_q_rad),
+                largest(&run.max_abs_qd_rad_s),
             );
-            return ExitCode::from(armhil::exit_code::DIVERGED);
+            return Some(ExitCode::from(armhil::exit_code::DIVERGED));
         }
     }
-    ExitCode::SUCCESS
+    None
 }
 
 fn io_failure(path: &Path, e: std::io::Error) -> ExitCode {

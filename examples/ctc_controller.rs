@@ -36,7 +36,7 @@ fn main() -> std::process::ExitCode {
     let options = armhil::hil::ControllerRunOptions {
         domain,
         prefix: prefix.clone(),
-        hil: armhil::config::HilConfig::default().without_rt(),
+        hil: armhil::scenario::HilConfig::default().without_rt(),
         inject: None,
         run_token: 0,
     };

@@ -204,22 +204,21 @@ pub unsafe extern "C" fn armhil_wait_state(
         }
         // SAFETY: valid per the contract.
         let client = unsafe { &mut *client };
-        let (state, _) =
+        let wait =
             client
                 .endpoint
                 .wait_state(client.last_seq, monotonic_ns() + timeout_us * 1000, false);
-        match state {
-            Some(s) if s.check_abi("this library").is_err() => fail(
-                ARMHIL_E_INCOMPATIBLE,
-                s.check_abi("this library").unwrap_err(),
-            ),
-            Some(s) => {
-                client.last_seq = Some(s.seq);
-                client.last_state_ns = monotonic_ns();
-                // SAFETY: valid per the contract.
-                unsafe { *out = s };
-                ARMHIL_OK
-            }
+        match wait.sample {
+            Some((s, _)) => match s.check_abi("this library") {
+                Err(mismatch) => fail(ARMHIL_E_INCOMPATIBLE, mismatch.to_string()),
+                Ok(()) => {
+                    client.last_seq = Some(s.seq);
+                    client.last_state_ns = monotonic_ns();
+                    // SAFETY: valid per the contract.
+                    unsafe { *out = s };
+                    ARMHIL_OK
+                }
+            },
             None if client.plant_gone() => fail(
                 ARMHIL_E_PLANT_GONE,
                 format!(
@@ -254,7 +253,7 @@ pub unsafe extern "C" fn armhil_send_torque(
         let sample = TorqueSample::answer(seq, torques, compute_time_ns);
         match client.endpoint.publish_torque(sample) {
             Ok(()) => ARMHIL_OK,
-            Err(e) => fail(ARMHIL_E_SEND, e),
+            Err(e) => fail(ARMHIL_E_SEND, e.to_string()),
         }
     })
 }

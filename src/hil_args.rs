@@ -6,7 +6,8 @@ use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 
-use crate::config::{self, ConfigError, HilMode, RobotDescription, Scenario};
+use crate::config::{self, ConfigError, RobotDescription};
+use crate::scenario::{self, HilMode, Scenario};
 
 #[derive(Args, Clone, Debug)]
 pub struct HilArgs {
@@ -50,9 +51,32 @@ pub struct HilArgs {
 }
 
 impl HilArgs {
-    /// Loads the scenario, applies the overrides and loads its robot.
+    /// Loads the scenario, applies the overrides, validates the result (an error names the
+    /// option when an option set the bad value) and loads its robot.
     pub fn load(&self) -> Result<(Scenario, RobotDescription, PathBuf), ConfigError> {
-        let (mut scenario, origin) = config::load_scenario(self.scenario.as_deref())?;
+        let (mut scenario, origin) = scenario::load_scenario(self.scenario.as_deref())?;
+        self.apply_overrides(&mut scenario);
+        scenario
+            .validate()
+            .map_err(|e| self.name_the_option(e).in_file(&origin))?;
+        self.check_names().map_err(|e| e.in_file(&origin))?;
+        let robot = scenario.load_robot()?;
+        if robot.dof() != crate::wire::JOINTS {
+            return Err(ConfigError::Unsupported {
+                file: origin.clone(),
+                what: format!(
+                    "{} joints over the wire (ABI v{} carries {})",
+                    robot.dof(),
+                    crate::wire::ABI_VERSION,
+                    crate::wire::JOINTS
+                ),
+            });
+        }
+        Ok((scenario, robot, origin))
+    }
+
+    /// The command-line values replace the scenario's.
+    fn apply_overrides(&self, scenario: &mut Scenario) {
         let h = &mut scenario.hil;
         if let Some(mode) = self.mode {
             h.mode = mode;
@@ -78,63 +102,44 @@ impl HilArgs {
         if let Some(d) = self.duration {
             scenario.duration_s = d;
         }
-        // Re-check what the overrides may have broken.
-        let text_check = (scenario.duration_s > 0.0 && scenario.duration_s.is_finite())
-            .then_some(())
-            .ok_or_else(|| {
-                config::FieldError::new("--duration", scenario.duration_s, "must be positive")
-                    .in_file(&origin)
-            });
-        text_check?;
-        if scenario.hil.deadline_us == 0
-            || scenario.hil.deadline_us as f64 > scenario.period_s * 1e6
-        {
-            return Err(config::FieldError::new(
+    }
+
+    /// A validation error on a field that an option set is reported under the option's name.
+    fn name_the_option(&self, mut e: config::FieldError) -> config::FieldError {
+        let overridden = [
+            ("duration_s", "--duration", self.duration.is_some()),
+            (
+                "hil.deadline_us",
                 "--deadline-us",
-                scenario.hil.deadline_us,
-                "must be within the control period",
-            )
-            .in_file(&origin));
-        }
-        if !(0.0..=100.0).contains(&scenario.hil.required_compliance_percent) {
-            return Err(config::FieldError::new(
+                self.deadline_us.is_some(),
+            ),
+            (
+                "hil.required_compliance_percent",
                 "--require",
-                scenario.hil.required_compliance_percent,
-                "must be 0 to 100",
-            )
-            .in_file(&origin));
+                self.require.is_some(),
+            ),
+        ];
+        if let Some((_, flag, _)) = overridden
+            .iter()
+            .find(|(field, _, set)| *set && e.field == *field)
+        {
+            e.field = flag.to_string();
         }
-        crate::wire::validate_prefix(self.prefix()).map_err(|reason| {
-            config::FieldError {
-                field: "--prefix".into(),
-                value: format!("{:?}", self.prefix()),
-                reason,
-            }
-            .in_file(&origin)
-        })?;
-        crate::transport::domain_config(&self.domain).map_err(|reason| {
-            config::FieldError {
-                field: "--domain".into(),
-                value: format!("{:?}", self.domain),
-                reason,
-            }
-            .in_file(&origin)
-        })?;
-        // The same checks as the file's, on the overridden values.
-        scenario.validate().map_err(|e| e.in_file(&origin))?;
-        let robot = scenario.load_robot()?;
-        if robot.dof() != crate::wire::JOINTS {
-            return Err(ConfigError::Unsupported {
-                file: origin.clone(),
-                what: format!(
-                    "{} joints over the wire (ABI v{} carries {})",
-                    robot.dof(),
-                    crate::wire::ABI_VERSION,
-                    crate::wire::JOINTS
-                ),
-            });
-        }
-        Ok((scenario, robot, origin))
+        e
+    }
+
+    /// `--prefix` and `--domain` are valid iceoryx2 name parts.
+    fn check_names(&self) -> Result<(), config::FieldError> {
+        let invalid = |field: &str, value: &str, reason: String| config::FieldError {
+            field: field.into(),
+            value: format!("{value:?}"),
+            reason,
+        };
+        crate::wire::validate_prefix(self.prefix())
+            .map_err(|reason| invalid("--prefix", self.prefix(), reason))?;
+        crate::transport::domain_config(&self.domain)
+            .map_err(|reason| invalid("--domain", &self.domain, reason))?;
+        Ok(())
     }
 
     /// Loads the scenario and builds the plant and controller of a HIL binary; on bad input
@@ -142,13 +147,14 @@ impl HilArgs {
     pub fn load_setup(
         &self,
         tool: &str,
-    ) -> Result<(Scenario, crate::sim::SimSetup<6>), std::process::ExitCode> {
+    ) -> Result<(Scenario, crate::scenario::SimSetup<6>), std::process::ExitCode> {
         let bad = |e: &dyn std::fmt::Display| {
             crate::note!("{tool}: error: {e}");
             std::process::ExitCode::from(exit::BAD_INPUT)
         };
         let (scenario, robot, origin) = self.load().map_err(|e| bad(&e))?;
-        let setup = crate::sim::build_for::<6>(&scenario, robot, &origin).map_err(|e| bad(&e))?;
+        let setup =
+            crate::scenario::build_for::<6>(&scenario, robot, &origin).map_err(|e| bad(&e))?;
         Ok((scenario, setup))
     }
 

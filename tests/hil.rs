@@ -8,10 +8,11 @@ use std::process::Command;
 use std::time::Duration;
 
 use common::hil_process::{
-    assert_bit_identical_to_sim, assert_completed, finish, stderr, Isolation, SERIAL,
+    assert_bit_identical_to_sim, assert_bit_identical_to_sim_of, assert_completed, finish, stderr,
+    Isolation, SERIAL,
 };
 
-use armhil::sim::read_trajectory_csv;
+use common::read_trajectory_csv;
 
 const LIMIT: Duration = Duration::from_secs(60);
 
@@ -34,6 +35,35 @@ fn lockstep_pair_is_bit_identical_to_the_offline_run() {
     let report = iso.report();
     assert_eq!(report["missed"], 0);
     assert_eq!(report["mode"], "lockstep");
+    iso.assert_clean();
+}
+
+/// The scenario's command delay is the controller's (a `Delayed` wrapper in
+/// armhil-controller), so a delayed scenario over the wire is the offline run of it.
+#[test]
+fn a_delayed_controller_over_the_wire_is_the_offline_delayed_run() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("delay1");
+    let scenario = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("configs/scenarios/ctc_ideal_delay1.toml");
+    let scenario_arg = scenario.to_str().unwrap();
+    let plant = iso.plant(&[scenario_arg, "--mode", "lockstep"]);
+    let controller = iso.controller(&[scenario_arg, "--mode", "lockstep"]);
+    let c = finish(controller, LIMIT);
+    let p = finish(plant, LIMIT);
+    assert!(p.status.success(), "plant: {}", stderr(&p));
+    assert!(c.status.success(), "controller: {}", stderr(&c));
+    assert!(
+        !stderr(&p).contains("delay_samples"),
+        "the plant no longer warns that the delay is ignored: {}",
+        stderr(&p)
+    );
+    assert_bit_identical_to_sim_of(
+        Some(&scenario),
+        &iso.out.join("trajectory.csv"),
+        &iso.out.join("sim"),
+        "delayed armhil-controller",
+    );
     iso.assert_clean();
 }
 

@@ -5,7 +5,9 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use armhil::sim::{self, read_trajectory_csv, RunRecord, RunSummary};
+use armhil::record::{RunRecord, RunSummary};
+use armhil::{scenario, sim};
+use common::read_trajectory_csv;
 
 fn scenario_path(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -15,7 +17,7 @@ fn scenario_path(name: &str) -> PathBuf {
 
 /// Runs a scenario; returns the plant record and, if compared, the ideal model's.
 fn run(name: &str) -> (RunRecord<6>, Option<RunRecord<6>>) {
-    let mut setup = sim::load::<6>(&scenario_path(name)).expect("scenario loads");
+    let mut setup = scenario::load::<6>(&scenario_path(name)).expect("scenario loads");
     let plant = sim::simulate(
         &mut setup.plant,
         &mut setup.controller,

@@ -6,7 +6,6 @@ mod common;
 
 use std::path::Path;
 
-use armhil::config::Scenario;
 use armhil::dynamics::{self, JointVector, Workspace};
 use armhil::model::{FrictionParams, RobotModel};
 use armhil::plant::{
@@ -14,6 +13,7 @@ use armhil::plant::{
     PlantOptions, SensorOptions,
 };
 use armhil::rng::Rng;
+use armhil::scenario::Scenario;
 use armhil::sim;
 
 fn scenario(name: &str) -> Scenario {
@@ -32,10 +32,10 @@ fn trajectory(name: &str, substeps: u32, integrator: Integrator) -> Vec<JointVec
 }
 
 /// The plant's run of a scenario on the IRB 120 (no ideal twin).
-fn plant_run(sc: &Scenario) -> sim::RunRecord<6> {
+fn plant_run(sc: &Scenario) -> armhil::record::RunRecord<6> {
     let mut sc = sc.clone();
     sc.compare_with_ideal = false;
-    let mut setup = sim::build::<6>(&sc, common::irb120()).unwrap();
+    let mut setup = armhil::scenario::build::<6>(&sc, common::irb120()).unwrap();
     sim::simulate(
         &mut setup.plant,
         &mut setup.controller,
@@ -394,7 +394,8 @@ fn reset_restarts_the_run_exactly() {
 fn controller_model_mismatch_changes_tracking() {
     let exact = trajectory("ctc_ideal", 1, Integrator::Rk4);
     let mut sc = scenario("ctc_ideal");
-    if let armhil::config::ControllerConfig::ComputedTorque { mismatch, .. } = &mut sc.controller {
+    if let armhil::scenario::ControllerConfig::ComputedTorque { mismatch, .. } = &mut sc.controller
+    {
         mismatch.mass = Some(vec![1.2; 6]);
     }
     let mismatched = positions(&sc);

@@ -7,8 +7,8 @@ use std::path::Path;
 use std::process::Command;
 use std::time::Duration;
 
-use armhil::sim::read_trajectory_csv;
 use common::hil_process::{assert_completed, finish, stderr, Isolation, SERIAL};
+use common::read_trajectory_csv;
 use serde_json::Value;
 
 const LIMIT: Duration = Duration::from_secs(90);

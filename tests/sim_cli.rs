@@ -5,7 +5,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use armhil::sim::read_trajectory_csv;
+use common::read_trajectory_csv;
 
 fn out_dir(tag: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("armhil-sim-{tag}-{}", std::process::id()));
@@ -102,7 +102,7 @@ fn every_shipped_scenario_runs_clean() {
     for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "toml") {
-            let mut setup = armhil::sim::load::<6>(&path).unwrap_or_else(|e| panic!("{e}"));
+            let mut setup = armhil::scenario::load::<6>(&path).unwrap_or_else(|e| panic!("{e}"));
             let record = armhil::sim::simulate(
                 &mut setup.plant,
                 &mut setup.controller,

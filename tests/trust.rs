@@ -9,8 +9,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use armhil::sim::read_trajectory_csv;
 use common::hil_process::{finish, stderr, Isolation, SERIAL};
+use common::read_trajectory_csv;
 use serde_json::Value;
 
 const LIMIT: Duration = Duration::from_secs(90);

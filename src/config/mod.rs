@@ -1,19 +1,15 @@
-//! Loading and validating robot descriptions (TOML with a D-H table, or URDF) and scenarios.
+//! Loading and validating robot descriptions (TOML with a D-H table, or URDF), and the range
+//! checks every input file shares (scenarios are read by [`crate::scenario`]).
 //!
 //! Every number is checked at load (by the parser that reads it); an error names the file, the field and the bad value.
 
 mod description;
 mod robot_toml;
-mod scenario;
 mod urdf;
-mod validate;
+pub(crate) mod validate;
 
 pub use description::RobotDescription;
-pub use scenario::{
-    joint_array, non_negative_joint_array, positive_joint_array, ControllerConfig, HilConfig,
-    HilMode, InitialState, Mismatch, MissPolicy, PlantModelOverrides, Scenario, TrajectoryConfig,
-    MAX_DELAY_SAMPLES,
-};
+pub use validate::{joint_array, non_negative_joint_array, positive_joint_array};
 
 use std::path::{Path, PathBuf};
 
@@ -129,21 +125,6 @@ pub fn load_model<const N: usize>(path: &Path) -> Result<crate::model::RobotMode
 /// The path of the paper's IRB 120 config shipped in `configs/`.
 pub fn irb120_config_path() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/irb120.toml")
-}
-
-/// The default scenario (configs/scenarios/ctc_friction.toml, the paper's Fig. 10), built in.
-pub const DEFAULT_SCENARIO_TOML: &str = include_str!("../../configs/scenarios/ctc_friction.toml");
-/// How the built-in default scenario is named in messages.
-pub const DEFAULT_SCENARIO_NAME: &str = "configs/scenarios/ctc_friction.toml (built in)";
-
-/// Loads a scenario file, or the built-in default when `path` is `None`; returns it with
-/// the name to use in messages.
-pub fn load_scenario(path: Option<&Path>) -> Result<(Scenario, PathBuf), ConfigError> {
-    match path {
-        Some(p) => Scenario::load(p).map(|s| (s, p.to_path_buf())),
-        None => Scenario::parse(DEFAULT_SCENARIO_TOML, Path::new(DEFAULT_SCENARIO_NAME))
-            .map(|s| (s, PathBuf::from(DEFAULT_SCENARIO_NAME))),
-    }
 }
 
 /// The text of configs/irb120.toml, built into the binary.

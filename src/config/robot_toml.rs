@@ -155,7 +155,7 @@ pub(super) fn parse(text: &str, file: &Path) -> Result<RobotDescription, ConfigE
     let mut previous_dh = Placement::IDENTITY;
     for (index, j) in raw.joints.iter().enumerate() {
         let (mut model, link, dh_frame) = joint(index, j).map_err(|e| e.in_file(file))?;
-        model.placement = previous_dh.compose(&model.placement);
+        model.placement = previous_dh * model.placement;
         previous_dh = dh_frame;
         joints.push(model);
         links.push(link);

@@ -188,7 +188,7 @@ fn walk(
         ));
     }
     for leaf in leaves {
-        let leaf_pose = pose.compose(&joint_placement(leaf).map_err(|e| e.in_file(file))?);
+        let leaf_pose = pose * joint_placement(leaf).map_err(|e| e.in_file(file))?;
         let before = chain.links.len();
         walk(tree, file, &leaf.child.link, leaf_pose, chain)?;
         if chain.flange.is_none() && before == chain.links.len() && before > 0 && onward.is_empty()
@@ -199,7 +199,7 @@ fn walk(
     let Some(next) = onward.first() else {
         return Ok(());
     };
-    let placement = pose.compose(&joint_placement(next).map_err(|e| e.in_file(file))?);
+    let placement = pose * joint_placement(next).map_err(|e| e.in_file(file))?;
     match next.joint_type {
         urdf_rs::JointType::Fixed => walk(tree, file, &next.child.link, placement, chain),
         urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
@@ -228,7 +228,7 @@ fn walk(
 fn deepest_leaf(tree: &Tree, link: &str, pose: Placement) -> Placement {
     match tree.children.get(link).and_then(|js| js.first()) {
         Some(j) => match joint_placement(j) {
-            Ok(p) => deepest_leaf(tree, &j.child.link, pose.compose(&p)),
+            Ok(p) => deepest_leaf(tree, &j.child.link, pose * p),
             Err(_) => pose,
         },
         None => pose,

@@ -6,7 +6,7 @@ use super::FieldError;
 use crate::model::FrictionParams;
 
 /// Finite (not NaN or ±inf).
-pub(super) fn finite(field: &str, value: f64) -> Result<(), FieldError> {
+pub(crate) fn finite(field: &str, value: f64) -> Result<(), FieldError> {
     if value.is_finite() {
         Ok(())
     } else {
@@ -15,7 +15,7 @@ pub(super) fn finite(field: &str, value: f64) -> Result<(), FieldError> {
 }
 
 /// Finite and > 0.
-pub(super) fn positive(field: &str, value: f64) -> Result<(), FieldError> {
+pub(crate) fn positive(field: &str, value: f64) -> Result<(), FieldError> {
     finite(field, value)?;
     if value > 0.0 {
         Ok(())
@@ -25,7 +25,7 @@ pub(super) fn positive(field: &str, value: f64) -> Result<(), FieldError> {
 }
 
 /// Finite and >= 0.
-pub(super) fn non_negative(field: &str, value: f64) -> Result<(), FieldError> {
+pub(crate) fn non_negative(field: &str, value: f64) -> Result<(), FieldError> {
     finite(field, value)?;
     if value >= 0.0 {
         Ok(())
@@ -52,7 +52,7 @@ pub mod physical {
 }
 
 /// Within `[low, high]` (finite).
-pub(super) fn within(
+pub(crate) fn within(
     field: &str,
     value: f64,
     low: f64,
@@ -73,7 +73,7 @@ pub(super) fn within(
 
 /// A link mass: 0 (massless frame; only where `allow_zero`) or up to
 /// [`physical::MAX_LINK_MASS_KG`].
-pub(super) fn mass(field: &str, value: f64, allow_zero: bool) -> Result<(), FieldError> {
+pub(crate) fn mass(field: &str, value: f64, allow_zero: bool) -> Result<(), FieldError> {
     if allow_zero {
         non_negative(field, value)?;
     } else {
@@ -83,7 +83,7 @@ pub(super) fn mass(field: &str, value: f64, allow_zero: bool) -> Result<(), Fiel
 }
 
 /// A gravity vector no stronger than [`physical::MAX_GRAVITY`].
-pub(super) fn gravity(field: &str, g: &[f64]) -> Result<(), FieldError> {
+pub(crate) fn gravity(field: &str, g: &[f64]) -> Result<(), FieldError> {
     all_finite(field, g)?;
     let norm = g.iter().map(|x| x * x).sum::<f64>().sqrt();
     if norm > physical::MAX_GRAVITY {
@@ -101,7 +101,7 @@ pub(super) fn gravity(field: &str, g: &[f64]) -> Result<(), FieldError> {
 
 /// A name that becomes a folder name (`out/<name>`): 1 to 64 letters, digits, `_`, `-` or
 /// `.`, not starting with `.` (no `/`, no `..`: output never escapes its folder).
-pub(super) fn file_name(field: &str, name: &str) -> Result<(), FieldError> {
+pub(crate) fn file_name(field: &str, name: &str) -> Result<(), FieldError> {
     let ok = !name.is_empty()
         && name.len() <= 64
         && !name.starts_with('.')
@@ -120,7 +120,7 @@ pub(super) fn file_name(field: &str, name: &str) -> Result<(), FieldError> {
 }
 
 /// Every element finite.
-pub(super) fn all_finite(field: &str, values: &[f64]) -> Result<(), FieldError> {
+pub(crate) fn all_finite(field: &str, values: &[f64]) -> Result<(), FieldError> {
     if values.iter().all(|v| v.is_finite()) {
         Ok(())
     } else {
@@ -133,7 +133,7 @@ pub(super) fn all_finite(field: &str, values: &[f64]) -> Result<(), FieldError> 
 }
 
 /// `[lower, upper]` with `lower < upper`; infinite bounds allowed (a continuous joint).
-pub(super) fn limits(field: &str, lower: f64, upper: f64) -> Result<(), FieldError> {
+pub(crate) fn limits(field: &str, lower: f64, upper: f64) -> Result<(), FieldError> {
     if lower.is_nan() || upper.is_nan() || lower >= upper {
         Err(FieldError::new(
             field,
@@ -147,7 +147,7 @@ pub(super) fn limits(field: &str, lower: f64, upper: f64) -> Result<(), FieldErr
 
 /// A physical inertia tensor about the centroid: finite, symmetric, positive definite, and
 /// its principal moments satisfy the triangle inequality `I_a + I_b >= I_c`.
-pub(super) fn inertia_tensor(field: &str, inertia: &Matrix3<f64>) -> Result<(), FieldError> {
+pub(crate) fn inertia_tensor(field: &str, inertia: &Matrix3<f64>) -> Result<(), FieldError> {
     let rows: Vec<Vec<f64>> = (0..3)
         .map(|r| (0..3).map(|c| inertia[(r, c)]).collect())
         .collect();
@@ -206,7 +206,7 @@ pub(super) fn inertia_tensor(field: &str, inertia: &Matrix3<f64>) -> Result<(), 
 }
 
 /// Eq. 21 parameters: all >= 0, `τ_C <= τ_brk`, `ω_brk > 0` whenever any friction is set.
-pub(super) fn friction(prefix: &str, f: &FrictionParams) -> Result<(), FieldError> {
+pub(crate) fn friction(prefix: &str, f: &FrictionParams) -> Result<(), FieldError> {
     let field = |name: &str| format!("{prefix}.{name}");
     non_negative(&field("breakaway_torque"), f.breakaway_torque)?;
     non_negative(&field("coulomb_torque"), f.coulomb_torque)?;
@@ -228,4 +228,49 @@ pub(super) fn friction(prefix: &str, f: &FrictionParams) -> Result<(), FieldErro
         ));
     }
     Ok(())
+}
+
+/// Checks a per-joint array: `dof` finite numbers.
+pub fn joint_array(field: &str, values: &[f64], dof: usize) -> Result<Vec<f64>, FieldError> {
+    if values.len() != dof {
+        return Err(FieldError::new(
+            field,
+            values,
+            format!("expected an array of {dof} numbers (one per joint)"),
+        ));
+    }
+    all_finite(field, values)?;
+    Ok(values.to_vec())
+}
+
+/// Checks a per-joint array of positive numbers.
+pub fn positive_joint_array(
+    field: &str,
+    values: &[f64],
+    dof: usize,
+) -> Result<Vec<f64>, FieldError> {
+    joint_array_each(field, values, dof, positive)
+}
+
+/// Checks a per-joint array of non-negative numbers.
+pub fn non_negative_joint_array(
+    field: &str,
+    values: &[f64],
+    dof: usize,
+) -> Result<Vec<f64>, FieldError> {
+    joint_array_each(field, values, dof, non_negative)
+}
+
+/// A per-joint array whose every element `field[i]` passes `check`.
+fn joint_array_each(
+    field: &str,
+    values: &[f64],
+    dof: usize,
+    check: fn(&str, f64) -> Result<(), FieldError>,
+) -> Result<Vec<f64>, FieldError> {
+    let v = joint_array(field, values, dof)?;
+    for (i, x) in v.iter().enumerate() {
+        check(&format!("{field}[{i}]"), *x)?;
+    }
+    Ok(v)
 }

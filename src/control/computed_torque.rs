@@ -47,8 +47,6 @@ impl<const N: usize> ComputedTorque<N> {
 }
 
 impl<const N: usize> Controller<N> for ComputedTorque<N> {
-    fn reset(&mut self) {}
-
     fn update(&mut self, t: f64, q: &JointVector<N>, qd: &JointVector<N>) -> JointVector<N> {
         let d = self.trajectory.sample(t);
         let e = d.q - q;
@@ -59,9 +57,5 @@ impl<const N: usize> Controller<N> for ComputedTorque<N> {
 
     fn desired(&self, t: f64) -> Option<TrajectorySample<N>> {
         Some(self.trajectory.sample(t))
-    }
-
-    fn gravity_hold(&mut self, q: &JointVector<N>) -> JointVector<N> {
-        self.model.gravity(q)
     }
 }

@@ -4,13 +4,17 @@
 //! run lives apart and is cleared by [`Controller::reset`]. It is updated once per control
 //! period with the measured state and returns the torque command.
 
+mod builtin;
 mod computed_torque;
+mod delayed;
 mod math_model;
 mod open_loop;
 mod pd;
 mod trajectory;
 
+pub use builtin::BuiltinController;
 pub use computed_torque::{ComputedTorque, ComputedTorqueGains};
+pub use delayed::Delayed;
 pub use math_model::{Formulation, MathematicalModel};
 pub use open_loop::{OpenLoopProfile, OpenLoopTorque};
 pub use pd::{PdGains, PdGravity};
@@ -23,8 +27,6 @@ impl<const N: usize, F> Controller<N> for FnController<F>
 where
     F: FnMut(f64, &JointVector<N>, &JointVector<N>) -> JointVector<N>,
 {
-    fn reset(&mut self) {}
-
     fn update(&mut self, t: f64, q: &JointVector<N>, qd: &JointVector<N>) -> JointVector<N> {
         (self.0)(t, q, qd)
     }
@@ -34,8 +36,8 @@ use crate::dynamics::JointVector;
 
 /// A joint-space controller run once per control period.
 pub trait Controller<const N: usize> {
-    /// Clears any evolving state (a new run starts).
-    fn reset(&mut self);
+    /// Clears any evolving state (a new run starts); nothing for a stateless controller.
+    fn reset(&mut self) {}
 
     /// Torque command (N m) for the measured state `(q, q̇)` at time `t` (s).
     fn update(&mut self, t: f64, q: &JointVector<N>, qd: &JointVector<N>) -> JointVector<N>;
@@ -43,11 +45,5 @@ pub trait Controller<const N: usize> {
     /// The reference the controller tracks at `t`, if it has one.
     fn desired(&self, _t: f64) -> Option<TrajectorySample<N>> {
         None
-    }
-
-    /// Gravity torque of the controller's model, used to hold the arm before the first
-    /// command arrives (delayed loops), N m. Zero unless the controller has a model.
-    fn gravity_hold(&mut self, _q: &JointVector<N>) -> JointVector<N> {
-        JointVector::<N>::zeros()
     }
 }

@@ -38,14 +38,8 @@ impl<const N: usize> OpenLoopTorque<N> {
 }
 
 impl<const N: usize> Controller<N> for OpenLoopTorque<N> {
-    fn reset(&mut self) {}
-
     fn update(&mut self, t: f64, q: &JointVector<N>, _qd: &JointVector<N>) -> JointVector<N> {
         self.evaluate(t, q)
-    }
-
-    fn gravity_hold(&mut self, q: &JointVector<N>) -> JointVector<N> {
-        self.model.gravity(q)
     }
 }
 

@@ -31,8 +31,6 @@ impl<const N: usize> PdGravity<N> {
 }
 
 impl<const N: usize> Controller<N> for PdGravity<N> {
-    fn reset(&mut self) {}
-
     fn update(&mut self, t: f64, q: &JointVector<N>, qd: &JointVector<N>) -> JointVector<N> {
         let d = self.trajectory.sample(t);
         self.gains.kp.component_mul(&(d.q - q))
@@ -42,9 +40,5 @@ impl<const N: usize> Controller<N> for PdGravity<N> {
 
     fn desired(&self, t: f64) -> Option<TrajectorySample<N>> {
         Some(self.trajectory.sample(t))
-    }
-
-    fn gravity_hold(&mut self, q: &JointVector<N>) -> JointVector<N> {
-        self.model.gravity(q)
     }
 }

@@ -3,8 +3,9 @@
 use nalgebra::{Matrix3, Matrix6, Vector6};
 
 use super::kinematics::update_joint_transforms;
-use super::spatial::{Force, Motion, Transform};
+use super::spatial::{Force, Motion};
 use super::{JointVector, Workspace};
+use crate::model::Placement;
 use crate::model::RobotModel;
 
 /// Forward dynamics `q̈ = M⁻¹ (τ - C q̇ - g)` (rad/s²) by Featherstone's ABA in O(N):
@@ -21,17 +22,17 @@ pub fn aba<const N: usize>(
     // Pass 1: velocities, velocity-product accelerations c_i and bias forces p_i.
     for i in 0..N {
         let x = &ws.parent_to_body[i];
-        let vj = ws.axis[i].scaled(qd[i]);
+        let vj = ws.axis[i] * qd[i];
         let v = if i == 0 {
             vj
         } else {
-            x.motion_to_child(&ws.velocity[i - 1]).add(&vj)
+            x.motion_to_child(&ws.velocity[i - 1]) + vj
         };
         ws.velocity[i] = v;
         ws.acceleration[i] = v.cross_motion(&vj); // c_i, reused as storage
-        let inertia = &ws.body_inertia[i];
+        let inertia = ws.body_inertia[i];
         ws.articulated[i] = inertia.to_matrix();
-        ws.bias[i] = v.cross_force(&inertia.mul_motion(&v)).to_vector();
+        ws.bias[i] = v.cross_force(&(inertia * v)).to_vector();
     }
     // Pass 2: articulated inertias, tip to base.
     for i in (0..N).rev() {
@@ -72,13 +73,13 @@ pub fn aba<const N: usize>(
 /// then `A'' = A' + [p]B'ᵀ - B'[p] - [p]C'[p]`, `B'' = B' + [p]C'`, `C'' = C'` (a third of
 /// the flops of the dense product).
 #[inline]
-fn articulated_to_parent(ia: &Matrix6<f64>, x: &Transform) -> Matrix6<f64> {
-    let r = &x.rot;
+fn articulated_to_parent(ia: &Matrix6<f64>, x: &Placement) -> Matrix6<f64> {
+    let r = &x.rotation;
     let rt = r.transpose();
     let a = r * ia.fixed_view::<3, 3>(0, 0) * rt;
     let b = r * ia.fixed_view::<3, 3>(0, 3) * rt;
     let c = r * ia.fixed_view::<3, 3>(3, 3) * rt;
-    let px = x.pos.cross_matrix();
+    let px = x.translation.cross_matrix();
     let pc = px * c;
     let b_new = b + pc;
     let pbt = px * b.transpose();

@@ -30,9 +30,9 @@ pub fn coriolis_matrix<const N: usize>(
     let mut v = Motion::ZERO;
     for j in 0..N {
         let body = &ws.body_to_world[j];
-        let z = body.rot * model.joints[j].axis;
-        let s_j = Motion::new(z, body.pos.cross(&z));
-        v = v.add(&s_j.scaled(qd[j]));
+        let z = body.rotation * model.joints[j].axis;
+        let s_j = Motion::new(z, body.translation.cross(&z));
+        v = v + s_j * qd[j];
         s[j] = s_j.to_vector();
         s_dot[j] = v.cross_motion(&s_j).to_vector();
         let inertia = ws.body_inertia[j].to_parent(body).to_matrix();

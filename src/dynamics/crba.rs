@@ -15,14 +15,14 @@ pub fn crba<const N: usize>(
     update_joint_transforms(model, ws, q);
     for i in (0..N).rev() {
         ws.composite[i] = if i + 1 < N {
-            ws.body_inertia[i].add(&ws.composite[i + 1].to_parent(&ws.parent_to_body[i + 1]))
+            ws.body_inertia[i] + ws.composite[i + 1].to_parent(&ws.parent_to_body[i + 1])
         } else {
             ws.body_inertia[i]
         };
     }
     let mut m = JointMatrix::<N>::zeros();
     for i in 0..N {
-        let mut f = ws.composite[i].mul_motion(&ws.axis[i]);
+        let mut f = ws.composite[i] * ws.axis[i];
         m[(i, i)] = ws.axis[i].dot(&f) + model.joints[i].armature;
         for j in (0..i).rev() {
             f = ws.parent_to_body[j + 1].force_to_parent(&f);

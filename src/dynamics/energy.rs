@@ -14,17 +14,15 @@ pub fn kinetic_energy<const N: usize>(
     update_joint_transforms(model, ws, q);
     let mut energy = 0.0;
     for i in 0..N {
-        let vj = ws.axis[i].scaled(qd[i]);
+        let vj = ws.axis[i] * qd[i];
         let v = if i == 0 {
             vj
         } else {
-            ws.parent_to_body[i]
-                .motion_to_child(&ws.velocity[i - 1])
-                .add(&vj)
+            ws.parent_to_body[i].motion_to_child(&ws.velocity[i - 1]) + vj
         };
         ws.velocity[i] = v;
-        energy += 0.5 * v.dot(&ws.body_inertia[i].mul_motion(&v))
-            + 0.5 * model.joints[i].armature * qd[i] * qd[i];
+        energy +=
+            0.5 * v.dot(&(ws.body_inertia[i] * v)) + 0.5 * model.joints[i].armature * qd[i] * qd[i];
     }
     energy
 }
@@ -39,7 +37,7 @@ pub fn potential_energy<const N: usize>(
     forward_kinematics(model, ws, q);
     (0..N)
         .map(|i| {
-            let com = ws.body_to_world[i].rot * model.links[i].com + ws.body_to_world[i].pos;
+            let com = ws.body_to_world[i].transform_point(&model.links[i].com);
             -model.links[i].mass * model.gravity.dot(&com)
         })
         .sum()

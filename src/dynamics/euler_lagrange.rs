@@ -32,16 +32,15 @@ fn link_jacobians<const N: usize>(
 ) -> LinkJacobians<N> {
     forward_kinematics(model, ws, q);
     let axis: [Vector3<f64>; N] =
-        std::array::from_fn(|j| ws.body_to_world[j].rot * model.joints[j].axis);
-    let origin: [Vector3<f64>; N] = std::array::from_fn(|j| ws.body_to_world[j].pos);
-    let com: [Vector3<f64>; N] = std::array::from_fn(|i| {
-        ws.body_to_world[i].rot * model.links[i].com + ws.body_to_world[i].pos
-    });
+        std::array::from_fn(|j| ws.body_to_world[j].rotation * model.joints[j].axis);
+    let origin: [Vector3<f64>; N] = std::array::from_fn(|j| ws.body_to_world[j].translation);
+    let com: [Vector3<f64>; N] =
+        std::array::from_fn(|i| ws.body_to_world[i].transform_point(&model.links[i].com));
     let mut jacobians = LinkJacobians {
         translational: [SMatrix::zeros(); N],
         rotational: [SMatrix::zeros(); N],
         inertia_world: std::array::from_fn(|i| {
-            let r = ws.body_to_world[i].rot;
+            let r = ws.body_to_world[i].rotation;
             r * model.links[i].inertia_com * r.transpose()
         }),
         axis,

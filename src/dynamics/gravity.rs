@@ -18,9 +18,9 @@ pub fn gravity<const N: usize>(
         // With no velocity the acceleration stays a pure linear field: rotate it only.
         a = Motion::new(
             nalgebra::Vector3::zeros(),
-            ws.parent_to_body[i].rot.transpose() * a.lin,
+            ws.parent_to_body[i].rotation.transpose() * a.lin,
         );
-        ws.force[i] = ws.body_inertia[i].mul_motion(&a);
+        ws.force[i] = ws.body_inertia[i] * a;
     }
     let mut g = JointVector::<N>::zeros();
     for i in (0..N).rev() {
@@ -28,7 +28,7 @@ pub fn gravity<const N: usize>(
         g[i] = ws.axis[i].dot(&f);
         if i > 0 {
             let f_parent = ws.parent_to_body[i].force_to_parent(&f);
-            ws.force[i - 1] = ws.force[i - 1].add(&f_parent);
+            ws.force[i - 1] = ws.force[i - 1] + f_parent;
         }
     }
     g

@@ -17,12 +17,12 @@ pub fn flange_jacobian<const N: usize>(
 ) -> SMatrix<f64, 6, N> {
     forward_kinematics(model, ws, q);
     let last = &ws.body_to_world[N - 1];
-    let p_flange = last.rot * model.flange.translation + last.pos;
+    let p_flange = last.transform_point(&model.flange.translation);
     let mut jac = SMatrix::<f64, 6, N>::zeros();
     for j in 0..N {
         let body = &ws.body_to_world[j];
-        let z = body.rot * model.joints[j].axis;
-        let lin = z.cross(&(p_flange - body.pos));
+        let z = body.rotation * model.joints[j].axis;
+        let lin = z.cross(&(p_flange - body.translation));
         jac.fixed_view_mut::<3, 1>(0, j).copy_from(&lin);
         jac.fixed_view_mut::<3, 1>(3, j).copy_from(&z);
     }

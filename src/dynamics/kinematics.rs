@@ -2,7 +2,6 @@
 
 use nalgebra::{Matrix3, Matrix4};
 
-use super::spatial::Transform;
 use super::{JointVector, Workspace};
 use crate::model::{rotation_about_axis, Placement, RobotModel};
 
@@ -37,10 +36,10 @@ pub(crate) fn update_joint_transforms<const N: usize>(
 ) {
     for i in 0..N {
         let joint = &model.joints[i];
-        ws.parent_to_body[i] = Transform {
-            rot: rotate_by_joint(&joint.placement.rotation, &joint.axis, q[i]),
-            pos: joint.placement.translation,
-        };
+        ws.parent_to_body[i] = Placement::new(
+            rotate_by_joint(&joint.placement.rotation, &joint.axis, q[i]),
+            joint.placement.translation,
+        );
     }
 }
 
@@ -63,13 +62,9 @@ pub(crate) fn update_world_poses<const N: usize>(ws: &mut Workspace<N>) {
         ws.body_to_world[i] = if i == 0 {
             ws.parent_to_body[0]
         } else {
-            ws.body_to_world[i - 1].compose(&ws.parent_to_body[i])
+            ws.body_to_world[i - 1] * ws.parent_to_body[i]
         };
     }
-}
-
-fn apply(t: &Transform, p: &Placement) -> Placement {
-    Placement::new(t.rot * p.rotation, t.rot * p.translation + t.pos)
 }
 
 /// Pose of link frame `i` (the model's reported frame, e.g. D-H frame `i`) in the base frame,
@@ -79,11 +74,11 @@ pub fn link_frame_pose<const N: usize>(
     ws: &Workspace<N>,
     i: usize,
 ) -> Placement {
-    apply(&ws.body_to_world[i], &model.link_frames[i])
+    ws.body_to_world[i] * model.link_frames[i]
 }
 
 /// The flange pose `⁰T_flange` as a 4x4 homogeneous matrix, from the last
 /// [`forward_kinematics`].
 pub fn flange_pose<const N: usize>(model: &RobotModel<N>, ws: &Workspace<N>) -> Matrix4<f64> {
-    apply(&ws.body_to_world[N - 1], &model.flange).to_homogeneous()
+    (ws.body_to_world[N - 1] * model.flange).to_homogeneous()
 }

@@ -31,9 +31,9 @@ pub use kinematics::{flange_pose, forward_kinematics, link_frame_pose};
 pub use rnea::{nonlinear_effects, rnea};
 
 use nalgebra::{Matrix6, SMatrix, SVector, Vector6};
-use spatial::{Force, Inertia, Motion, Transform};
+use spatial::{Force, Inertia, Motion};
 
-use crate::model::RobotModel;
+use crate::model::{Placement, RobotModel};
 
 /// Joint-space vector of an `N`-joint arm.
 pub type JointVector<const N: usize> = SVector<f64, N>;
@@ -46,9 +46,9 @@ pub struct Workspace<const N: usize> {
     /// Link spatial inertias in body coordinates (copied from the model at construction).
     pub(crate) body_inertia: [Inertia; N],
     /// Pose of body `i` in body `i-1` (or the base) for the last `q`.
-    pub(crate) parent_to_body: [Transform; N],
+    pub(crate) parent_to_body: [Placement; N],
     /// Pose of body `i` in the base frame for the last `q`.
-    pub(crate) body_to_world: [Transform; N],
+    pub(crate) body_to_world: [Placement; N],
     /// Spatial velocity of body `i`, body coordinates.
     pub(crate) velocity: [Motion; N],
     /// Spatial acceleration of body `i`, body coordinates.
@@ -79,8 +79,8 @@ impl<const N: usize> Workspace<N> {
                 let l = &model.links[i];
                 Inertia::from_com(l.mass, &l.com, &l.inertia_com)
             }),
-            parent_to_body: [Transform::default(); N],
-            body_to_world: [Transform::default(); N],
+            parent_to_body: [Placement::IDENTITY; N],
+            body_to_world: [Placement::IDENTITY; N],
             velocity: [Motion::ZERO; N],
             acceleration: [Motion::ZERO; N],
             force: [Force::ZERO; N],
@@ -97,7 +97,7 @@ impl<const N: usize> Workspace<N> {
     }
 
     /// Pose of body `i` in the base frame after the last kinematics update.
-    pub fn body_pose(&self, i: usize) -> &Transform {
+    pub fn body_pose(&self, i: usize) -> &Placement {
         &self.body_to_world[i]
     }
 }

@@ -26,16 +26,11 @@ pub fn rnea<const N: usize>(
         } else {
             (ws.velocity[i - 1], ws.acceleration[i - 1])
         };
-        let vj = s.scaled(qd[i]);
-        let v = x.motion_to_child(&v_parent).add(&vj);
-        let a = x
-            .motion_to_child(&a_parent)
-            .add(&s.scaled(qdd[i]))
-            .add(&v.cross_motion(&vj));
-        let inertia = &ws.body_inertia[i];
-        ws.force[i] = inertia
-            .mul_motion(&a)
-            .add(&v.cross_force(&inertia.mul_motion(&v)));
+        let vj = s * qd[i];
+        let v = x.motion_to_child(&v_parent) + vj;
+        let a = x.motion_to_child(&a_parent) + s * qdd[i] + v.cross_motion(&vj);
+        let inertia = ws.body_inertia[i];
+        ws.force[i] = inertia * a + v.cross_force(&(inertia * v));
         ws.velocity[i] = v;
         ws.acceleration[i] = a;
     }
@@ -45,7 +40,7 @@ pub fn rnea<const N: usize>(
         tau[i] = ws.axis[i].dot(&f) + model.joints[i].armature * qdd[i];
         if i > 0 {
             let f_parent = ws.parent_to_body[i].force_to_parent(&f);
-            ws.force[i - 1] = ws.force[i - 1].add(&f_parent);
+            ws.force[i - 1] = ws.force[i - 1] + f_parent;
         }
     }
     tau

@@ -4,7 +4,11 @@
 //! body-fixed point at the frame origin; a force vector `(n, f)` holds the moment about the
 //! origin and the force. All types are `Copy` and live on the stack.
 
+use std::ops::{Add, Mul};
+
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
+
+use crate::model::Placement;
 
 /// Spatial motion vector `(ω, v)`: rad/s and m/s (or their time derivatives).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -56,22 +60,6 @@ impl Motion {
     }
 
     #[inline]
-    pub fn scaled(&self, k: f64) -> Motion {
-        Motion {
-            ang: self.ang * k,
-            lin: self.lin * k,
-        }
-    }
-
-    #[inline]
-    pub fn add(&self, m: &Motion) -> Motion {
-        Motion {
-            ang: self.ang + m.ang,
-            lin: self.lin + m.lin,
-        }
-    }
-
-    #[inline]
     pub fn to_vector(&self) -> Vector6<f64> {
         Vector6::new(
             self.ang.x, self.ang.y, self.ang.z, self.lin.x, self.lin.y, self.lin.z,
@@ -108,14 +96,6 @@ impl Force {
         ang: Vector3::new(0.0, 0.0, 0.0),
         lin: Vector3::new(0.0, 0.0, 0.0),
     };
-
-    #[inline]
-    pub fn add(&self, f: &Force) -> Force {
-        Force {
-            ang: self.ang + f.ang,
-            lin: self.lin + f.lin,
-        }
-    }
 
     #[inline]
     pub fn to_vector(&self) -> Vector6<f64> {
@@ -157,70 +137,48 @@ pub fn blocks(
     m
 }
 
-/// Pose of frame `i` in frame `λ` used as a spatial transform: `rot` = orientation of `i` in
-/// `λ`, `pos` = origin of `i` in `λ` coordinates.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Transform {
-    pub rot: Matrix3<f64>,
-    pub pos: Vector3<f64>,
-}
-
-impl Default for Transform {
-    fn default() -> Self {
-        Transform {
-            rot: Matrix3::identity(),
-            pos: Vector3::zeros(),
-        }
-    }
-}
-
-impl Transform {
+/// A pose ([`Placement`]: orientation `R` and origin `p` of frame `i` in frame `λ`) acting
+/// as a spatial transform between the two frames' coordinates.
+impl Placement {
     /// Motion from parent to child coordinates: `ω_i = Rᵀ ω`, `v_i = Rᵀ (v - p × ω)`.
     #[inline]
     pub fn motion_to_child(&self, m: &Motion) -> Motion {
         Motion {
-            ang: self.rot.tr_mul(&m.ang),
-            lin: self.rot.tr_mul(&(m.lin - self.pos.cross(&m.ang))),
+            ang: self.rotation.tr_mul(&m.ang),
+            lin: self
+                .rotation
+                .tr_mul(&(m.lin - self.translation.cross(&m.ang))),
         }
     }
 
     /// Motion from child to parent coordinates: `ω = R ω_i`, `v = R v_i + p × ω`.
     #[inline]
     pub fn motion_to_parent(&self, m: &Motion) -> Motion {
-        let ang = self.rot * m.ang;
+        let ang = self.rotation * m.ang;
         Motion {
             ang,
-            lin: self.rot * m.lin + self.pos.cross(&ang),
+            lin: self.rotation * m.lin + self.translation.cross(&ang),
         }
     }
 
     /// Force from child to parent coordinates (`Xᵀ f`): `f = R f_i`, `n = R n_i + p × f`.
     #[inline]
     pub fn force_to_parent(&self, f: &Force) -> Force {
-        let lin = self.rot * f.lin;
+        let lin = self.rotation * f.lin;
         Force {
-            ang: self.rot * f.ang + self.pos.cross(&lin),
+            ang: self.rotation * f.ang + self.translation.cross(&lin),
             lin,
-        }
-    }
-
-    /// `self * child`.
-    #[inline]
-    pub fn compose(&self, child: &Transform) -> Transform {
-        Transform {
-            rot: self.rot * child.rot,
-            pos: self.rot * child.pos + self.pos,
         }
     }
 
     /// The 6x6 motion transform parent -> child: `X = [[Rᵀ 0]; [-Rᵀ[p]x Rᵀ]]`.
     #[inline]
     pub fn motion_matrix_to_child(&self) -> Matrix6<f64> {
-        let rt = self.rot.transpose();
+        let rt = self.rotation.transpose();
         blocks(
             &rt,
             &Matrix3::zeros(),
-            &(-rt * self.pos.cross_matrix()),
+            &(-rt * self.translation.cross_matrix()),
             &rt,
         )
     }
@@ -259,36 +217,19 @@ impl Inertia {
         }
     }
 
-    /// Momentum `I v = (Ī ω + h × v, m v - h × ω)`.
-    #[inline]
-    pub fn mul_motion(&self, v: &Motion) -> Force {
-        Force {
-            ang: self.i_origin * v.ang + self.h.cross(&v.lin),
-            lin: v.lin * self.mass - self.h.cross(&v.ang),
-        }
-    }
-
-    #[inline]
-    pub fn add(&self, o: &Inertia) -> Inertia {
-        Inertia {
-            mass: self.mass + o.mass,
-            h: self.h + o.h,
-            i_origin: self.i_origin + o.i_origin,
-        }
-    }
-
     /// The same inertia expressed in the parent frame of `x` (`Xᵀ I X`): `h' = R h + m p`,
     /// `Ī' = R Ī Rᵀ - [p]x[Rh]x - [Rh + m p]x [p]x`
     /// `   = R Ī Rᵀ + (2 p·Rh + m |p|²) 1 - Rh pᵀ - p (Rh)ᵀ - m p pᵀ`.
     #[inline]
-    pub fn to_parent(&self, x: &Transform) -> Inertia {
-        let p = &x.pos;
-        let rh = x.rot * self.h;
+    pub fn to_parent(&self, x: &Placement) -> Inertia {
+        let p = &x.translation;
+        let rh = x.rotation * self.h;
         let mp = p * self.mass;
         let k = rh + mp * 0.5;
         // -(Rh pᵀ + p Rhᵀ + m p pᵀ) = -(k pᵀ + p kᵀ) with k = Rh + m p / 2.
         let outer = k * p.transpose();
-        let mut i_origin = x.rot * self.i_origin * x.rot.transpose() - outer - outer.transpose();
+        let mut i_origin =
+            x.rotation * self.i_origin * x.rotation.transpose() - outer - outer.transpose();
         let diagonal = 2.0 * p.dot(&rh) + self.mass * p.norm_squared();
         i_origin[(0, 0)] += diagonal;
         i_origin[(1, 1)] += diagonal;
@@ -310,5 +251,66 @@ impl Inertia {
             &(-hx),
             &(Matrix3::identity() * self.mass),
         )
+    }
+}
+
+/// `m1 + m2`, component-wise.
+impl Add for Motion {
+    type Output = Motion;
+    #[inline]
+    fn add(self, m: Motion) -> Motion {
+        Motion {
+            ang: self.ang + m.ang,
+            lin: self.lin + m.lin,
+        }
+    }
+}
+
+/// `k m`: a motion scaled (a joint axis times its rate).
+impl Mul<f64> for Motion {
+    type Output = Motion;
+    #[inline]
+    fn mul(self, k: f64) -> Motion {
+        Motion {
+            ang: self.ang * k,
+            lin: self.lin * k,
+        }
+    }
+}
+
+/// `f1 + f2`, component-wise.
+impl Add for Force {
+    type Output = Force;
+    #[inline]
+    fn add(self, f: Force) -> Force {
+        Force {
+            ang: self.ang + f.ang,
+            lin: self.lin + f.lin,
+        }
+    }
+}
+
+/// `I1 + I2`: two bodies' inertias about the same origin (a composite body).
+impl Add for Inertia {
+    type Output = Inertia;
+    #[inline]
+    fn add(self, o: Inertia) -> Inertia {
+        Inertia {
+            mass: self.mass + o.mass,
+            h: self.h + o.h,
+            i_origin: self.i_origin + o.i_origin,
+        }
+    }
+}
+
+/// Momentum `I v = (Ī ω + h × v, m v - h × ω)`.
+impl Mul<Motion> for Inertia {
+    type Output = Force;
+    #[inline]
+    fn mul(self, v: Motion) -> Force {
+        Force {
+            ang: self.i_origin * v.ang + self.h.cross(&v.lin),
+            lin: v.lin * self.mass - self.h.cross(&v.ang),
+        }
     }
 }

@@ -5,11 +5,13 @@
 //! `[t_k, t_k + period)` and records the tick. The controller answers every state it sees.
 
 mod controller_loop;
+mod fault_injection;
 mod miss_tracker;
 mod plant_loop;
 mod report;
 
-pub use controller_loop::{run_controller, ControllerExit, ControllerRunOptions, FaultInjection};
+pub use controller_loop::{run_controller, ControllerExit, ControllerRunOptions};
+pub use fault_injection::FaultInjection;
 pub use miss_tracker::{MissEvent, MissTracker};
 pub use plant_loop::{run_plant, PlantRunOptions};
 pub use report::{HilReport, LatencySummary, StopReason, TickCounters, Verdict};
@@ -28,8 +30,10 @@ pub enum HilError {
         "no controller answered on prefix {prefix:?} within {timeout_ms} ms of the plant starting"
     )]
     NoController { prefix: String, timeout_ms: u64 },
-    #[error("{0}")]
-    Wire(String),
+    #[error(transparent)]
+    Wire(#[from] crate::transport::WireError),
+    #[error(transparent)]
+    Abi(#[from] crate::wire::AbiMismatch),
     #[error(transparent)]
     Output(#[from] crate::record::RunFolderError),
     #[error(
@@ -62,7 +66,7 @@ pub fn serve<C: crate::control::Controller<{ crate::wire::JOINTS }>>(
     prefix: &str,
     controller: &mut C,
 ) -> Result<ControllerExit, HilError> {
-    let hil = crate::config::HilConfig::default().without_rt();
+    let hil = crate::scenario::HilConfig::default().without_rt();
     run_controller(
         controller,
         &ControllerRunOptions {

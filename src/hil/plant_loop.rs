@@ -4,11 +4,9 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::config::{HilConfig, HilMode, MissPolicy};
-use crate::control::Controller;
 use crate::dynamics::JointVector;
-use crate::record::{Recorder, RunFolder, TickRecord};
-use crate::sim::{Row, SimSetup, SummaryAccumulator};
+use crate::record::{Recorder, Row, RunFolder, SummaryAccumulator, TickRecord};
+use crate::scenario::{HilConfig, HilMode, MissPolicy, PlantSide};
 use crate::timing::{self, monotonic_ns, RtGuard, RtOptions, TickWait};
 use crate::transport::{self, PeerState, PlantEndpoint, TorqueWait};
 use crate::wire::{self, plant_flags, StateSample, ABI_VERSION, JOINTS};
@@ -89,7 +87,7 @@ impl LoopClock {
 
 /// One HIL run of the plant side.
 struct PlantLoop<'a> {
-    setup: SimSetup<JOINTS>,
+    setup: PlantSide<JOINTS>,
     options: &'a PlantRunOptions,
     folder: RunFolder,
     endpoint: PlantEndpoint,
@@ -109,7 +107,7 @@ struct PlantLoop<'a> {
 
 /// Runs the plant side of a HIL scenario; returns the report (also written to `out_dir`).
 pub fn run_plant(
-    setup: SimSetup<JOINTS>,
+    setup: PlantSide<JOINTS>,
     options: &PlantRunOptions,
 ) -> Result<HilReport, HilError> {
     let mut run = PlantLoop::open(setup, options)?;
@@ -147,11 +145,11 @@ impl<'a> PlantLoop<'a> {
     /// Takes the run folder (its own: no other run's files are touched), opens the
     /// endpoint, starts the recorder, then applies the RT settings (after the recorder thread
     /// exists: it must not inherit the plant's CPU and priority).
-    fn open(setup: SimSetup<JOINTS>, options: &'a PlantRunOptions) -> Result<Self, HilError> {
+    fn open(setup: PlantSide<JOINTS>, options: &'a PlantRunOptions) -> Result<Self, HilError> {
         let hil = &options.hil;
         let folder = RunFolder::create(options.out_dir.as_deref(), &options.out_parent)?;
-        if setup.settings.delay_samples != 0 || setup.settings.continuous {
-            crate::note!("armhil-plant: note: the scenario's delay_samples/continuous apply to `armhil sim` only; over the wire the delay is what the transport takes");
+        if setup.settings.continuous {
+            crate::note!("armhil-plant: note: the scenario's `continuous` applies to `armhil sim` only; over the wire the controller runs once per period");
         }
         let clock = LoopClock::new(setup.settings.period_s, setup.settings.steps() as u64, hil);
         let csv = folder.partial(TRAJECTORY_CSV);
@@ -167,7 +165,7 @@ impl<'a> PlantLoop<'a> {
                     return Err(e.into());
                 }
             };
-        let with_reference = setup.controller.desired(0.0).is_some();
+        let with_reference = setup.reference.is_some();
         let recorder = match Recorder::<JOINTS>::start(&csv, &comment, with_reference) {
             Ok(r) => r,
             Err(e) => {
@@ -234,7 +232,7 @@ impl<'a> PlantLoop<'a> {
             let wait = self
                 .endpoint
                 .wait_torque(wire::HANDSHAKE_SEQ, deadline, hil.busy_poll);
-            if wait.torque.is_some() {
+            if wait.sample.is_some() {
                 return Ok(());
             }
         }
@@ -301,9 +299,10 @@ impl<'a> PlantLoop<'a> {
             self.counters.overrun_ticks += 1;
             self.counters.missed += 1;
             self.counters.ticks += 1;
-            let applied = self.last_torque;
+            let held = self.last_torque;
+            let applied = self.actuate(&held);
             self.record_tick(k, &applied, true, f64::NAN);
-            self.step(&applied);
+            self.advance();
             k += 1;
         }
         k
@@ -344,7 +343,7 @@ impl<'a> PlantLoop<'a> {
             self.counters.controller_deaths_seen += 1;
         }
         self.counters.ticks += 1;
-        let (applied, missed, rtt_us) = match wait.torque {
+        let (command, missed, rtt_us) = match wait.sample {
             Some((torque, received)) => {
                 let rtt_ns = received.saturating_sub(published);
                 self.counters.answered += 1;
@@ -380,10 +379,11 @@ impl<'a> PlantLoop<'a> {
                 (held, true, f64::NAN)
             }
         };
+        let applied = self.actuate(&command);
         self.record_tick(k, &applied, missed, rtt_us);
         if !last {
             let before = monotonic_ns();
-            self.step(&applied);
+            self.advance();
             self.latency.step_compute.record_ns(monotonic_ns() - before);
         }
         Ok(())
@@ -404,8 +404,8 @@ impl<'a> PlantLoop<'a> {
             total.stale += w.stale;
             total.invalid += w.invalid;
             total.peer_dead |= w.peer_dead;
-            if w.torque.is_some() || timing::stop_requested() {
-                total.torque = w.torque;
+            if w.sample.is_some() || timing::stop_requested() {
+                total.sample = w.sample;
                 return Ok(total);
             }
             let t = self.clock.time(k);
@@ -439,12 +439,21 @@ impl<'a> PlantLoop<'a> {
         self.endpoint.cleanup_dead_nodes();
     }
 
-    /// Records tick k: the state at t_k and what the plant applies over the period (the
-    /// sanitised command, or nothing while braked).
+    /// The torque the plant applies over this period: `command` sanitised (bad values
+    /// counted), or none while braked.
+    fn actuate(&mut self, command: &JointVector<JOINTS>) -> JointVector<JOINTS> {
+        if self.misses.faulted() {
+            JointVector::zeros()
+        } else {
+            self.setup.plant.actuate(command)
+        }
+    }
+
+    /// Records tick k: the state at t_k and the torque `applied` over the period.
     fn record_tick(
         &mut self,
         k: u64,
-        command: &JointVector<JOINTS>,
+        applied: &JointVector<JOINTS>,
         missed: bool,
         round_trip_us: f64,
     ) {
@@ -458,12 +467,8 @@ impl<'a> PlantLoop<'a> {
             t,
             q: state.q,
             qd: state.qd,
-            tau: if faulted {
-                JointVector::zeros()
-            } else {
-                self.setup.plant.sanitized_preview(command)
-            },
-            desired: self.setup.controller.desired(t),
+            tau: *applied,
+            desired: self.setup.reference.as_ref().map(|r| r.sample(t)),
         };
         self.summary.add(&row);
         self.recorder.record(TickRecord {
@@ -474,12 +479,12 @@ impl<'a> PlantLoop<'a> {
         });
     }
 
-    /// One period: braked while faulted, else stepped with `command`.
-    fn step(&mut self, command: &JointVector<JOINTS>) {
+    /// One period: braked while faulted, else with the actuated torque held.
+    fn advance(&mut self) {
         if self.misses.faulted() {
             self.setup.plant.step_braked();
         } else {
-            self.setup.plant.step(command);
+            self.setup.plant.step_actuated();
         }
     }
 

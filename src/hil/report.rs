@@ -5,9 +5,9 @@ use std::path::Path;
 use serde::Serialize;
 
 use super::HilError;
-use crate::config::{HilConfig, HilMode};
 use crate::record::RecordingSummary;
-use crate::sim::RunSummary;
+use crate::record::RunSummary;
+use crate::scenario::{HilConfig, HilMode};
 use crate::timing::{table_header, LatencyHistogram, RtGuard};
 
 /// Why a run ended before its last tick.
@@ -314,7 +314,18 @@ impl HilReport {
 
     /// The report as printed at the end of a run.
     pub fn text(&self) -> String {
-        let mut lines = vec![
+        let mut lines = self.tick_lines();
+        lines.extend(self.latency.iter().map(|l| l.row.clone()));
+        lines.extend(self.plant_lines());
+        lines.extend(self.output_lines());
+        lines.push(self.verdict_line());
+        lines.join("\n")
+    }
+
+    /// What the run was, and what happened to its ticks (then the latency table's header).
+    fn tick_lines(&self) -> Vec<String> {
+        let c = &self.counters;
+        vec![
             format!(
                 "armhil HIL report: {} ({:?}, prefix {}, period {} ms, deadline {} us)",
                 self.scenario,
@@ -325,55 +336,53 @@ impl HilReport {
             ),
             format!(
                 "ticks {}  answered in time {}  missed {}  compliance {:.3} % (required {:.1} %)",
-                self.counters.ticks,
-                self.counters.answered,
-                self.counters.missed,
-                self.compliance_percent,
-                self.required_compliance_percent,
+                c.ticks, c.answered, c.missed, self.compliance_percent, self.required_compliance_percent,
             ),
             format!(
                 "stale torques {}  invalid torques {}  overrun ticks {}  faults {} ({} ticks braked, {} resumed)  controller deaths seen {}",
-                self.counters.stale_torques,
-                self.counters.invalid_torques,
-                self.counters.overrun_ticks,
-                self.counters.faults_entered,
-                self.counters.faulted_ticks,
-                self.counters.resumed,
-                self.counters.controller_deaths_seen
+                c.stale_torques,
+                c.invalid_torques,
+                c.overrun_ticks,
+                c.faults_entered,
+                c.faulted_ticks,
+                c.resumed,
+                c.controller_deaths_seen
             ),
             table_header(),
-        ];
-        lines.extend(self.latency.iter().map(|l| l.row.clone()));
+        ]
+    }
+
+    /// The plant's health and tracking.
+    fn plant_lines(&self) -> Vec<String> {
         let f = &self.plant.faults;
-        lines.push(format!(
+        let largest = |v: &[f64]| v.iter().fold(0.0_f64, |a, b| a.max(*b));
+        let mut lines = vec![format!(
             "plant: state resets {}  non-finite torques {}  out-of-range torques {}  max |q| {:.3e} rad  max |qd| {:.3e} rad/s  state finite {}",
             f.state_resets,
             f.non_finite_torque,
             f.out_of_range_torque,
-            self.plant.max_abs_q_rad.iter().fold(0.0_f64, |a, b| a.max(*b)),
-            self.plant.max_abs_qd_rad_s.iter().fold(0.0_f64, |a, b| a.max(*b)),
+            largest(&self.plant.max_abs_q_rad),
+            largest(&self.plant.max_abs_qd_rad_s),
             self.plant.state_finite
-        ));
+        )];
         if let Some(e) = &self.plant.max_abs_error_after_0p5s_rad {
-            lines.push(format!(
-                "max |e| after 0.5 s [rad]: {}",
-                e.iter()
-                    .map(|x| format!("{x:.2e}"))
-                    .collect::<Vec<_>>()
-                    .join(" ")
-            ));
+            let errors: Vec<String> = e.iter().map(|x| format!("{x:.2e}")).collect();
+            lines.push(format!("max |e| after 0.5 s [rad]: {}", errors.join(" ")));
         }
-        lines.push(format!(
-            "recording: {} rows written to {}, {} dropped{}",
-            self.rows_written,
-            self.recording_path,
-            self.rows_dropped,
-            if self.counters.interrupted {
-                " (run interrupted)"
-            } else {
-                ""
-            }
-        ));
+        lines
+    }
+
+    /// The recording, the loop's speed, the files and the RT settings.
+    fn output_lines(&self) -> Vec<String> {
+        let interrupted = if self.counters.interrupted {
+            " (run interrupted)"
+        } else {
+            ""
+        };
+        let mut lines = vec![format!(
+            "recording: {} rows written to {}, {} dropped{interrupted}",
+            self.rows_written, self.recording_path, self.rows_dropped,
+        )];
         if let Some(e) = &self.recording_error {
             lines.push(format!(
                 "recording FAILED: {e}; the CSV holds the first {} rows, {} were not recorded",
@@ -395,7 +404,12 @@ impl HilReport {
                 self.rt_warnings.join("; ")
             ));
         }
-        lines.push(match self.verdict {
+        lines
+    }
+
+    /// `verdict: PASS`, or the verdict with every failure.
+    fn verdict_line(&self) -> String {
+        match self.verdict {
             Verdict::Pass => "verdict: PASS (deadlines met, plant sane, recording complete)".into(),
             v => format!(
                 "verdict: {}: {}",
@@ -406,8 +420,7 @@ impl HilReport {
                 },
                 self.failures.join("; ")
             ),
-        });
-        lines.join("\n")
+        }
     }
 
     /// Writes one .hgrm per histogram, latency.png, then report.json into `dir`. A file that
@@ -432,7 +445,7 @@ impl HilReport {
             std::fs::write(&path, h.to_hgrm()).map_err(|source| HilError::Io { path, source })?;
         }
         let png = dir.join("latency.png");
-        crate::timing::plot_percentiles(&png, "HIL latency distribution", &latency.all()).map_err(
+        crate::plot::plot_percentiles(&png, "HIL latency distribution", &latency.all()).map_err(
             |e| HilError::Io {
                 path: png.clone(),
                 source: std::io::Error::other(e),

@@ -1,5 +1,7 @@
 //! Rigid placements (poses) of one frame in another.
 
+use std::ops::Mul;
+
 use nalgebra::{Matrix3, Matrix4, Vector3};
 
 /// Pose of a child frame in a parent frame: `x_parent = rotation * x_child + translation`.
@@ -29,15 +31,6 @@ impl Placement {
         Self {
             rotation,
             translation,
-        }
-    }
-
-    /// `self * child`: the pose of `child`'s frame in `self`'s parent frame.
-    #[inline]
-    pub fn compose(&self, child: &Placement) -> Placement {
-        Placement {
-            rotation: self.rotation * child.rotation,
-            translation: self.rotation * child.translation + self.translation,
         }
     }
 
@@ -81,6 +74,19 @@ impl Placement {
         Placement {
             rotation: rz * ry * rx,
             translation: Vector3::from(xyz),
+        }
+    }
+}
+
+/// `parent * child`: the pose of `child`'s frame in `parent`'s parent frame,
+/// `R = R_p R_c`, `p = R_p p_c + p_p`.
+impl Mul for Placement {
+    type Output = Placement;
+    #[inline]
+    fn mul(self, child: Placement) -> Placement {
+        Placement {
+            rotation: self.rotation * child.rotation,
+            translation: self.rotation * child.translation + self.translation,
         }
     }
 }

@@ -75,6 +75,79 @@ fn initial_guess<const N: usize>(
     })
 }
 
+/// The Newton step `δ = J⁻¹ r`: exact with `J = M + k diag(τ_F')` when that is positive
+/// definite, else with the clipped slope `J = M + k diag(max(τ_F', 0))`; None if neither
+/// factorises.
+fn newton_step<const N: usize>(
+    mass: &JointMatrix<N>,
+    slope: &JointVector<N>,
+    k: f64,
+    r: &JointVector<N>,
+) -> Option<JointVector<N>> {
+    let mut jacobian = *mass;
+    for i in 0..N {
+        jacobian[(i, i)] += k * slope[i];
+    }
+    let cholesky = jacobian.cholesky().or_else(|| {
+        let mut clipped = *mass;
+        for i in 0..N {
+            clipped[(i, i)] += k * slope[i].max(0.0);
+        }
+        clipped.cholesky()
+    })?;
+    Some(cholesky.solve(r))
+}
+
+/// `(ω, Φ(ω), r(ω), τ_F(ω), τ_F'(ω))` after an accepted step.
+type Accepted<const N: usize> = (
+    JointVector<N>,
+    f64,
+    JointVector<N>,
+    JointVector<N>,
+    JointVector<N>,
+);
+
+/// Armijo backtracking on `Φ` along a Newton step, when the full step did not halve the
+/// residual.
+struct LineSearch<'a, const N: usize> {
+    objective: &'a dyn Fn(&JointVector<N>) -> f64,
+    /// `(r, τ_F, τ_F')` at a velocity.
+    residual: &'a dyn Fn(&JointVector<N>) -> (JointVector<N>, JointVector<N>, JointVector<N>),
+    scaled_norm: &'a dyn Fn(&JointVector<N>) -> f64,
+}
+
+impl<const N: usize> LineSearch<'_, N> {
+    /// `Φ(ω - α δ) <= Φ(ω) - 1e-4 α rᵀδ` (rᵀδ > 0: δ solves a positive-definite system),
+    /// halving α from 1. Near the solution Φ stops changing at floating-point resolution;
+    /// there a step is also taken if Φ stays within rounding and the residual shrinks.
+    /// None: no descent left (a stationary point).
+    fn run(
+        &self,
+        omega: &JointVector<N>,
+        phi: f64,
+        r: &JointVector<N>,
+        delta: &JointVector<N>,
+    ) -> Option<Accepted<N>> {
+        let r_scaled = (self.scaled_norm)(r);
+        let decrease = r.dot(delta);
+        let mut alpha = 1.0;
+        for _ in 0..MAX_HALVINGS {
+            let trial = omega - delta * alpha;
+            let phi_trial = (self.objective)(&trial);
+            let sufficient = phi_trial <= phi - 1e-4 * alpha * decrease;
+            let within_rounding = phi_trial <= phi + 8.0 * f64::EPSILON * phi.abs();
+            if sufficient || within_rounding {
+                let (r_new, t_new, s_new) = (self.residual)(&trial);
+                if sufficient || (self.scaled_norm)(&r_new) < r_scaled {
+                    return Some((trial, phi_trial, r_new, t_new, s_new));
+                }
+            }
+            alpha *= 0.5;
+        }
+        None
+    }
+}
+
 /// Backward-Euler friction update of joint velocities `omega0` over `k` seconds at the
 /// configuration whose mass matrix (with armature) is `mass`.
 pub fn implicit_friction_update<const N: usize>(
@@ -91,8 +164,7 @@ pub fn implicit_friction_update<const N: usize>(
         }
         phi
     };
-    let omega = initial_guess(model, mass, omega0, k);
-    let mut omega = omega;
+    let mut omega = initial_guess(model, mass, omega0, k);
     let mut phi = f64::NAN; // Φ(ω), evaluated only when a line search needs it
     let (mut r, mut torque, mut slope) = residual(model, mass, omega0, &omega, k);
     let mut converged = false;
@@ -114,25 +186,9 @@ pub fn implicit_friction_update<const N: usize>(
             break;
         }
         iterations += 1;
-        // Exact Newton when `M + k diag(τ_F')` is positive definite, else the clipped slope.
-        let mut jacobian = *mass;
-        for i in 0..N {
-            jacobian[(i, i)] += k * slope[i];
-        }
-        let cholesky = match jacobian.cholesky() {
-            Some(c) => c,
-            None => {
-                let mut clipped = *mass;
-                for i in 0..N {
-                    clipped[(i, i)] += k * slope[i].max(0.0);
-                }
-                match clipped.cholesky() {
-                    Some(c) => c,
-                    None => break,
-                }
-            }
+        let Some(delta) = newton_step(mass, &slope, k, &r) else {
+            break;
         };
-        let delta = cholesky.solve(&r);
         let small_step =
             (0..N).all(|i| delta[i].abs() <= VELOCITY_TOLERANCE * (1.0 + omega[i].abs()));
         if small_step {
@@ -159,37 +215,19 @@ pub fn implicit_friction_update<const N: usize>(
         if phi.is_nan() {
             phi = objective(&omega);
         }
-        // Otherwise Armijo on Φ: Φ(ω - α δ) <= Φ(ω) - 1e-4 α rᵀδ (rᵀδ > 0: δ solves a
-        // positive-definite system). Near the solution Φ stops changing at floating-point
-        // resolution; there a step is also taken if Φ stays within rounding and the residual
-        // shrinks.
-        let decrease = r.dot(&delta);
-        let mut alpha = 1.0;
-        let mut accepted = false;
-        for _ in 0..MAX_HALVINGS {
-            let trial = omega - delta * alpha;
-            let phi_trial = objective(&trial);
-            let sufficient = phi_trial <= phi - 1e-4 * alpha * decrease;
-            let within_rounding = phi_trial <= phi + 8.0 * f64::EPSILON * phi.abs();
-            if sufficient || within_rounding {
-                let (r_new, t_new, s_new) = residual(model, mass, omega0, &trial, k);
-                if sufficient || scaled_norm(&r_new) < r_scaled {
-                    omega = trial;
-                    phi = phi_trial;
-                    r = r_new;
-                    torque = t_new;
-                    slope = s_new;
-                    accepted = true;
-                    break;
-                }
+        let search = LineSearch {
+            objective: &objective,
+            residual: &|w: &JointVector<N>| residual(model, mass, omega0, w, k),
+            scaled_norm: &scaled_norm,
+        };
+        match search.run(&omega, phi, &r, &delta) {
+            Some(step) => (omega, phi, r, torque, slope) = step,
+            None => {
+                // No descent left at floating-point resolution: a stationary point.
+                converged = (0..N)
+                    .all(|i| delta[i].abs() <= 1e3 * VELOCITY_TOLERANCE * (1.0 + omega[i].abs()));
+                break;
             }
-            alpha *= 0.5;
-        }
-        if !accepted {
-            // No descent left at floating-point resolution: a stationary point.
-            converged =
-                (0..N).all(|i| delta[i].abs() <= 1e3 * VELOCITY_TOLERANCE * (1.0 + omega[i].abs()));
-            break;
         }
     }
     FrictionUpdate {

@@ -184,31 +184,29 @@ impl<const N: usize> Plant<N> {
         self.sense();
     }
 
-    /// The command [`Plant::step`] would apply for `command` now (sanitised per the
-    /// options), without counting anything: what a recording should show.
-    pub fn sanitized_preview(&self, command: &JointVector<N>) -> JointVector<N> {
-        let mut last_valid = self.last_valid_command;
-        let mut scratch = FaultCounters::default();
-        actuation::sanitize_command(
-            &self.options,
-            command,
-            &mut last_valid,
-            &mut scratch,
-            self.state.t,
-        )
-    }
-
-    /// Advances one period applying `command` (zero-order hold).
-    pub fn step(&mut self, command: &JointVector<N>) {
-        let sanitized = actuation::sanitize_command(
+    /// The actuate stage on its own: sanitises `command` per the options (every bad value is
+    /// counted in [`Plant::faults`]) and holds the result for the next period; returns it, N m
+    /// (what a recording shows as applied).
+    pub fn actuate(&mut self, command: &JointVector<N>) -> JointVector<N> {
+        self.applied = actuation::sanitize_command(
             &self.options,
             command,
             &mut self.last_valid_command,
             &mut self.faults,
             self.state.t,
         );
-        self.applied = sanitized;
-        self.advance(&mut HeldTorque(sanitized));
+        self.applied
+    }
+
+    /// Advances one period with the command of the last [`Plant::actuate`] held.
+    pub fn step_actuated(&mut self) {
+        self.advance(&mut HeldTorque(self.applied));
+    }
+
+    /// Advances one period applying `command` (zero-order hold): actuate, then step.
+    pub fn step(&mut self, command: &JointVector<N>) {
+        self.actuate(command);
+        self.step_actuated();
     }
 
     /// Advances one period with a torque evaluated inside the integrator (trusted sources

@@ -1,140 +1,21 @@
-//! The run recorder: a thread that writes every tick to CSV, fed by a bounded crossbeam
-//! channel. The 1 kHz loop only `try_send`s: it never blocks on disk; a full channel drops
-//! the row and counts it, and the count is reported.
+//! What a run leaves behind: the rows of a run ([`Row`]), `trajectory.csv` (the reference
+//! trajectories' columns), `summary.json` figures, the recorder thread that writes the HIL
+//! plant's ticks without blocking its loop, and the run folder that holds them.
 
-use std::io::Write;
-use std::path::{Path, PathBuf};
-use std::thread::JoinHandle;
-
-use crossbeam_channel::{bounded, Sender, TrySendError};
-
+mod csv;
+mod recorder;
+mod row;
 mod run_folder;
+mod summary;
 
+pub use csv::{column_names, format_row, write_trajectory_csv, TrajectoryCsvWriter};
+pub use recorder::{Recorder, RecordingSummary, TickRecord, CHANNEL_CAPACITY, HIL_COLUMNS};
+pub use row::{Row, RunRecord};
 pub use run_folder::{
     check_usable, run_id, update_latest, RunFolder, RunFolderError, LATEST_LINK, PARTIAL_SUFFIX,
     RUNNING_MARKER,
 };
-
-use crate::sim::{column_names, format_row, Row};
-
-/// Capacity of the channel: 30 s of 1 kHz ticks.
-pub const CHANNEL_CAPACITY: usize = 30_000;
-
-/// One recorded tick: the `armhil sim` columns plus the HIL ones.
-#[derive(Clone, Copy, Debug)]
-pub struct TickRecord<const N: usize> {
-    pub row: Row<N>,
-    /// State publish to torque receive, µs (NaN on a miss).
-    pub round_trip_us: f64,
-    /// The torque did not arrive by the deadline (held or zero torque applied).
-    pub missed: bool,
-    /// The plant was faulted (braked) over this period.
-    pub faulted: bool,
-}
-
-/// What the recorder thread did.
-#[derive(Clone, Debug)]
-pub struct RecordingSummary {
-    pub path: PathBuf,
-    pub rows_written: u64,
-    /// Rows not recorded: the channel was full, or writing had failed.
-    pub rows_dropped: u64,
-    /// Why writing stopped early (disk full, I/O error), if it did.
-    pub error: Option<String>,
-}
-
-/// Handle of a running recorder.
-pub struct Recorder<const N: usize> {
-    sender: Option<Sender<TickRecord<N>>>,
-    handle: Option<JoinHandle<(u64, Option<std::io::Error>)>>,
-    path: PathBuf,
-    dropped: u64,
-}
-
-/// Extra columns after the `armhil sim` ones.
-pub const HIL_COLUMNS: [&str; 3] = ["rtt_us", "missed", "faulted"];
-
-impl<const N: usize> Recorder<N> {
-    /// Creates `path` and starts the writer thread (the header is written at once, so a file
-    /// that cannot be written fails here, before the run).
-    pub fn start(path: &Path, comment: &str, with_reference: bool) -> std::io::Result<Self> {
-        let file = std::fs::File::create(path)?;
-        let mut out = std::io::BufWriter::with_capacity(1 << 20, file);
-        writeln!(out, "# {}", comment.replace('\n', " "))?;
-        let mut header = column_names(N, with_reference);
-        header.extend(HIL_COLUMNS.iter().map(|c| c.to_string()));
-        writeln!(out, "{}", header.join(","))?;
-        out.flush()?;
-        let (sender, receiver) = bounded::<TickRecord<N>>(CHANNEL_CAPACITY);
-        let handle = std::thread::Builder::new()
-            .name("armhil-recorder".into())
-            .spawn(move || {
-                let mut line = String::with_capacity(1024);
-                let mut written = 0u64;
-                for tick in receiver {
-                    line.clear();
-                    format_row(&tick.row, &mut line);
-                    use std::fmt::Write as _;
-                    let _ = write!(
-                        line,
-                        ",{},{},{}",
-                        tick.round_trip_us, tick.missed as u8, tick.faulted as u8
-                    );
-                    if let Err(e) = writeln!(out, "{line}") {
-                        // Stop here: the loop sees a closed channel and counts every later row.
-                        return (written, Some(e));
-                    }
-                    written += 1;
-                }
-                match out
-                    .into_inner()
-                    .map_err(|e| e.into_error())
-                    .and_then(|f| f.sync_all())
-                {
-                    Ok(()) => (written, None),
-                    Err(e) => (written, Some(e)),
-                }
-            })?;
-        Ok(Recorder {
-            sender: Some(sender),
-            handle: Some(handle),
-            path: path.to_path_buf(),
-            dropped: 0,
-        })
-    }
-
-    /// Hands a tick to the writer without blocking; counts it if it cannot be taken.
-    #[inline]
-    pub fn record(&mut self, tick: TickRecord<N>) {
-        if let Some(sender) = &self.sender {
-            match sender.try_send(tick) {
-                Ok(()) => {}
-                Err(TrySendError::Full(_)) | Err(TrySendError::Disconnected(_)) => {
-                    self.dropped += 1
-                }
-            }
-        }
-    }
-
-    /// Rows dropped so far.
-    pub fn dropped(&self) -> u64 {
-        self.dropped
-    }
-
-    /// Closes the channel, waits for the writer to flush and sync, and reports (an I/O
-    /// failure is part of the summary; rows buffered but not written count as dropped).
-    pub fn finish(mut self) -> RecordingSummary {
-        drop(self.sender.take());
-        let (written, error) = match self.handle.take().map(|h| h.join()) {
-            Some(Ok(result)) => result,
-            Some(Err(_)) => (0, Some(std::io::Error::other("recorder thread panicked"))),
-            None => (0, None),
-        };
-        RecordingSummary {
-            path: self.path.clone(),
-            rows_written: written,
-            rows_dropped: self.dropped,
-            error: error.map(|e| format!("{}: {e}", self.path.display())),
-        }
-    }
-}
+pub use summary::{
+    RunSummary, SimSummary, SummaryAccumulator, DIVERGED_QD_RAD_S, DIVERGED_Q_RAD,
+    ERROR_WINDOW_START_S,
+};

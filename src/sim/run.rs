@@ -1,41 +1,23 @@
 //! The offline loop: plant and controller in one process, as fast as possible.
 
-use std::collections::VecDeque;
-
-use super::setup::{BuiltinController, LoopSettings};
-use crate::control::{Controller, TrajectorySample};
+use crate::control::{BuiltinController, Controller, Delayed};
 use crate::dynamics::JointVector;
 use crate::plant::{FaultCounters, Plant};
+use crate::record::{Row, RunRecord};
+use crate::scenario::LoopSettings;
 
-/// One recorded control period: the state at `t`, the torque held over `[t, t + period)`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Row<const N: usize> {
-    pub t: f64,
-    pub q: JointVector<N>,
-    pub qd: JointVector<N>,
-    pub tau: JointVector<N>,
-    pub desired: Option<TrajectorySample<N>>,
-}
-
-/// Everything one run produced.
-#[derive(Clone, Debug)]
-pub struct RunRecord<const N: usize> {
-    pub rows: Vec<Row<N>>,
-    pub faults: FaultCounters,
-    /// Cumulative friction work per joint, J.
-    pub friction_work: JointVector<N>,
-}
+/// The controller a scenario builds (its command delay included).
+type ScenarioController<const N: usize> = Delayed<BuiltinController<N>, N>;
 
 /// The offline loop, one period per [`SimLoop::next_row`]: `controller` against `plant` for
 /// `settings.duration_s`, one row per period (`t = 0 ..= duration`). The controller sees the
-/// plant's measured state; with a delay of `d` periods the first `d` periods hold the
-/// controller model's gravity torque at `q(0)`. Rows are handed out as they are made, so a
+/// plant's measured state (a delayed controller holds the arm over its first periods, see
+/// [`Delayed`]). Rows are handed out as they are made, so a
 /// long run streams to disk instead of filling memory.
 pub struct SimLoop<'a, const N: usize> {
     plant: &'a mut Plant<N>,
-    controller: &'a mut BuiltinController<N>,
+    controller: &'a mut ScenarioController<N>,
     settings: &'a LoopSettings,
-    pending: VecDeque<JointVector<N>>,
     k: usize,
     steps: usize,
 }
@@ -44,18 +26,14 @@ impl<'a, const N: usize> SimLoop<'a, N> {
     /// Resets the controller and starts at t = 0.
     pub fn new(
         plant: &'a mut Plant<N>,
-        controller: &'a mut BuiltinController<N>,
+        controller: &'a mut ScenarioController<N>,
         settings: &'a LoopSettings,
     ) -> Self {
         controller.reset();
-        let mut pending = VecDeque::with_capacity(settings.delay_samples + 1);
-        let hold = controller.gravity_hold(&plant.measured().0);
-        pending.extend(std::iter::repeat_n(hold, settings.delay_samples));
         SimLoop {
             plant,
             controller,
             settings,
-            pending,
             k: 0,
             steps: settings.steps(),
         }
@@ -70,29 +48,32 @@ impl<'a, const N: usize> SimLoop<'a, N> {
         let t = self.k as f64 * settings.period_s;
         let (q_measured, qd_measured) = *self.plant.measured();
         let command = self.controller.update(t, &q_measured, &qd_measured);
-        self.pending.push_back(command);
-        let applied = self.pending.pop_front().unwrap_or(command);
         let state = *self.plant.state();
         let row = Row {
             t,
             q: state.q,
             qd: state.qd,
             tau: if settings.continuous {
-                applied
+                command
             } else {
-                self.plant.sanitized_preview(&applied)
+                self.plant.actuate(&command)
             },
             desired: self.controller.desired(t),
         };
         if self.k < self.steps {
             if settings.continuous {
-                self.plant.step_with(self.controller);
+                self.plant.step_with(self.controller.inner_mut());
             } else {
-                self.plant.step(&applied);
+                self.plant.step_actuated();
             }
         }
         self.k += 1;
         Some(row)
+    }
+
+    /// The run's simulated length, s.
+    pub fn duration_s(&self) -> f64 {
+        self.settings.duration_s
     }
 
     /// Simulated time reached, s.
@@ -114,7 +95,7 @@ impl<'a, const N: usize> SimLoop<'a, N> {
 /// simulated time every 100 periods.
 pub fn simulate<const N: usize>(
     plant: &mut Plant<N>,
-    controller: &mut BuiltinController<N>,
+    controller: &mut ScenarioController<N>,
     settings: &LoopSettings,
     progress: &mut dyn FnMut(f64),
 ) -> RunRecord<N> {

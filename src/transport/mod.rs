@@ -9,8 +9,8 @@ mod domain;
 mod liveness;
 
 pub use domain::{
-    domain_config, domain_from_env, domain_owner_if_not_us, remove_domain, restrict_domain_files,
-    DEFAULT_DOMAIN, DOMAIN_ENV,
+    domain_config, domain_from_env, domain_owner_if_not_us, restrict_domain_files, DEFAULT_DOMAIN,
+    DOMAIN_ENV,
 };
 pub use liveness::{cleanup_dead_nodes, peer_state, prefix_holders, PeerState};
 
@@ -19,6 +19,7 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::publisher::PublisherCreateError;
 use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::port::{LoanError, SendError};
 use iceoryx2::prelude::*;
 use iceoryx2::service::builder::event::{EventOpenError, EventOpenOrCreateError};
 use iceoryx2::service::builder::publish_subscribe::{
@@ -376,17 +377,26 @@ fn listener(
     Ok((listener, fd))
 }
 
+/// Why a sample could not be published.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum WireError {
+    /// No shared-memory sample was free to write into.
+    #[error("cannot loan a shared-memory sample ({0}): the segment is exhausted or the peer holds every sample")]
+    Loan(LoanError),
+    /// The sample was written but could not be delivered.
+    #[error("cannot deliver the sample ({0})")]
+    Send(SendError),
+}
+
 /// Writes `sample` into a loaned shared-memory sample, sends it and wakes the peer.
 #[inline]
 fn publish<T: std::fmt::Debug + ZeroCopySend>(
     publisher: &Publisher<ipc::Service, T, ()>,
     notifier: &Notifier<ipc::Service>,
     sample: T,
-) -> Result<(), String> {
-    let loan = publisher.loan_uninit().map_err(|e| format!("{e:?}"))?;
-    loan.write_payload(sample)
-        .send()
-        .map_err(|e| format!("{e:?}"))?;
+) -> Result<(), WireError> {
+    let loan = publisher.loan_uninit().map_err(WireError::Loan)?;
+    loan.write_payload(sample).send().map_err(WireError::Send)?;
     let _ = notifier.notify();
     Ok(())
 }
@@ -404,19 +414,36 @@ pub struct PlantEndpoint {
     run_token: u32,
 }
 
-/// What waiting for a torque produced.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct TorqueWait {
-    /// The torque for the awaited seq, with its receive time (ns).
-    pub torque: Option<(TorqueSample, u64)>,
-    /// Samples discarded because they answered an older state.
+/// What waiting for the peer's sample produced; the same shape on both sides.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Wait<T> {
+    /// The awaited sample, with its receive time (ns).
+    pub sample: Option<(T, u64)>,
+    /// Samples passed over: torques answering an older state; states older than the newest
+    /// one queued.
     pub stale: u64,
-    /// Samples discarded for a wrong ABI version, a seq from the future or another run's
-    /// token.
+    /// Torques discarded for a wrong ABI version, a seq from the future or another run's
+    /// token (always 0 for states: their ABI is checked by the caller).
     pub invalid: u64,
-    /// A controller's process died (iceoryx2 dead-notifier event, after a cleanup).
+    /// The peer's process died (iceoryx2 dead-notifier event, after a cleanup).
     pub peer_dead: bool,
 }
+
+impl<T> Default for Wait<T> {
+    fn default() -> Self {
+        Wait {
+            sample: None,
+            stale: 0,
+            invalid: 0,
+            peer_dead: false,
+        }
+    }
+}
+
+/// The plant's wait for a torque.
+pub type TorqueWait = Wait<TorqueSample>;
+/// The controller's wait for a state.
+pub type StateWait = Wait<StateSample>;
 
 impl PlantEndpoint {
     /// Opens (or creates) the services on `prefix` in the iceoryx2 `domain`; refuses a
@@ -454,7 +481,7 @@ impl PlantEndpoint {
     /// Publishes a state (zero copy: written into the loaned sample) and wakes controllers.
     /// Returns the publish time, ns.
     #[inline]
-    pub fn publish_state(&self, mut sample: StateSample) -> Result<u64, String> {
+    pub fn publish_state(&self, mut sample: StateSample) -> Result<u64, WireError> {
         sample.publish_time_ns = monotonic_ns();
         publish(&self.state_publisher, &self.state_notifier, sample)?;
         Ok(sample.publish_time_ns)
@@ -482,10 +509,10 @@ impl PlantEndpoint {
                     } else if t.seq < seq {
                         result.stale += 1;
                     } else {
-                        result.torque = Some((t, monotonic_ns()));
+                        result.sample = Some((t, monotonic_ns()));
                     }
                 }
-                result.torque.is_some()
+                result.sample.is_some()
             },
         );
         result.peer_dead = peer_dead;
@@ -571,13 +598,8 @@ impl ControllerEndpoint {
     /// plant's handshake states are answered here (a zero torque with their seq) and never
     /// returned.
     #[inline]
-    pub fn wait_state(
-        &self,
-        after: Option<u64>,
-        deadline_ns: u64,
-        busy_poll: bool,
-    ) -> (Option<StateSample>, bool) {
-        let mut newest: Option<StateSample> = None;
+    pub fn wait_state(&self, after: Option<u64>, deadline_ns: u64, busy_poll: bool) -> StateWait {
+        let mut result = StateWait::default();
         let mut handshake: Option<u64> = None;
         let subscriber = &self.state_subscriber;
         let (_, peer_dead) = wait_until(
@@ -592,23 +614,27 @@ impl ControllerEndpoint {
                     if s.flags & wire::plant_flags::HANDSHAKE != 0 {
                         handshake = Some(s.seq);
                     } else if after.is_none_or(|a| s.seq > a)
-                        && newest.is_none_or(|n| s.seq > n.seq)
+                        && result.sample.is_none_or(|(n, _)| s.seq > n.seq)
                     {
-                        newest = Some(s);
+                        result.stale += u64::from(result.sample.is_some());
+                        result.sample = Some((s, monotonic_ns()));
+                    } else {
+                        result.stale += 1;
                     }
                 }
                 if let Some(seq) = handshake.take() {
                     let _ = self.publish_torque(TorqueSample::answer(seq, [0.0; wire::JOINTS], 0));
                 }
-                newest.is_some()
+                result.sample.is_some()
             },
         );
-        (newest, peer_dead)
+        result.peer_dead = peer_dead;
+        result
     }
 
     /// Publishes a torque and wakes the plant.
     #[inline]
-    pub fn publish_torque(&self, mut sample: TorqueSample) -> Result<(), String> {
+    pub fn publish_torque(&self, mut sample: TorqueSample) -> Result<(), WireError> {
         sample.publish_time_ns = monotonic_ns();
         sample.flags = self.run_token;
         publish(&self.torque_publisher, &self.torque_notifier, sample)

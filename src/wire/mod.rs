@@ -91,16 +91,26 @@ pub struct TorqueSample {
 impl StateSample {
     /// `Err` with a message naming both versions when the plant speaks another wire ABI
     /// (`side`: who is asking, e.g. "this controller").
-    pub fn check_abi(&self, side: &str) -> Result<(), String> {
+    pub fn check_abi(&self, side: &'static str) -> Result<(), AbiMismatch> {
         if self.abi_version == ABI_VERSION {
             Ok(())
         } else {
-            Err(format!(
-                "the plant speaks wire ABI {} but {side} speaks {ABI_VERSION}",
-                self.abi_version
-            ))
+            Err(AbiMismatch {
+                plant: self.abi_version,
+                side,
+            })
         }
     }
+}
+
+/// A state sample of another wire ABI than this side's ([`ABI_VERSION`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("the plant speaks wire ABI {plant} but {side} speaks {ABI_VERSION}")]
+pub struct AbiMismatch {
+    /// The plant's `abi_version`.
+    pub plant: u32,
+    /// Who noticed ("this controller", "this library").
+    pub side: &'static str,
 }
 
 impl TorqueSample {

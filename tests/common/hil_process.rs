@@ -92,7 +92,7 @@ impl Isolation {
     /// Nothing of this domain may remain once its processes are gone.
     pub fn assert_clean(&self) {
         armhil::transport::cleanup_dead_nodes(&self.domain);
-        armhil::transport::remove_domain(&self.domain);
+        super::domain::remove_domain(&self.domain);
         let mut leftovers = Vec::new();
         for dir in [Path::new("/dev/shm"), Path::new("/tmp/iceoryx2")] {
             collect(dir, &self.domain, &mut leftovers);
@@ -123,7 +123,7 @@ impl Drop for Isolation {
     fn drop(&mut self) {
         let _ = std::fs::remove_dir_all(&self.out);
         armhil::transport::cleanup_dead_nodes(&self.domain);
-        armhil::transport::remove_domain(&self.domain);
+        super::domain::remove_domain(&self.domain);
         let mut leftovers = Vec::new();
         for dir in [Path::new("/dev/shm"), Path::new("/tmp/iceoryx2")] {
             collect(dir, &self.domain, &mut leftovers);
@@ -156,14 +156,26 @@ pub fn finish(child: Child, limit: Duration) -> Output {
 /// Runs `armhil sim` of the default scenario into `sim_dir` and asserts that the plant's
 /// recording `hil_csv` holds the same rows, bit for bit, in the columns both have.
 pub fn assert_bit_identical_to_sim(hil_csv: &Path, sim_dir: &Path, label: &str) {
+    assert_bit_identical_to_sim_of(None, hil_csv, sim_dir, label)
+}
+
+/// The same for a scenario file (None: the built-in default).
+pub fn assert_bit_identical_to_sim_of(
+    scenario: Option<&Path>,
+    hil_csv: &Path,
+    sim_dir: &Path,
+    label: &str,
+) {
     let out = Command::new(env!("CARGO_BIN_EXE_armhil"))
-        .args(["sim", "--no-plots", "--out"])
+        .arg("sim")
+        .args(scenario)
+        .args(["--no-plots", "--out"])
         .arg(sim_dir)
         .output()
         .unwrap();
     assert!(out.status.success(), "armhil sim: {}", stderr(&out));
-    let hil = armhil::sim::read_trajectory_csv(hil_csv).unwrap();
-    let sim = armhil::sim::read_trajectory_csv(&sim_dir.join("trajectory.csv")).unwrap();
+    let hil = super::read_trajectory_csv(hil_csv).unwrap();
+    let sim = super::read_trajectory_csv(&sim_dir.join("trajectory.csv")).unwrap();
     assert_eq!(hil.rows.len(), sim.rows.len(), "{label}: row count");
     assert_eq!(&hil.columns[..sim.columns.len()], &sim.columns[..]);
     for (k, (a, b)) in hil.rows.iter().zip(&sim.rows).enumerate() {

@@ -1,8 +1,12 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code)]
 
+pub mod domain;
 pub mod hil_process;
 pub mod python;
+pub mod trajectory_csv;
+
+pub use trajectory_csv::read_trajectory_csv;
 
 use std::path::PathBuf;
 

@@ -1,63 +1,14 @@
 //! Building the plant, the controller and the run settings of a scenario for an `N`-joint model.
 
-use crate::config::{
-    self, ConfigError, ControllerConfig, FieldError, Mismatch, Scenario, TrajectoryConfig,
-};
+use super::{ControllerConfig, Mismatch, Scenario, TrajectoryConfig};
+use crate::config::{self, ConfigError, FieldError};
 use crate::control::{
-    ComputedTorque, ComputedTorqueGains, Controller, MathematicalModel, OpenLoopProfile,
-    OpenLoopTorque, PdGains, PdGravity, Trajectory, TrajectorySample,
+    BuiltinController, ComputedTorque, ComputedTorqueGains, Delayed, MathematicalModel,
+    OpenLoopProfile, OpenLoopTorque, PdGains, PdGravity, Trajectory,
 };
 use crate::dynamics::JointVector;
 use crate::model::RobotModel;
-use crate::plant::{Plant, PlantOptions, TorqueInput};
-
-/// Any of the built-in controllers.
-#[derive(Clone, Debug)]
-pub enum BuiltinController<const N: usize> {
-    ComputedTorque(ComputedTorque<N>),
-    PdGravity(PdGravity<N>),
-    OpenLoop(OpenLoopTorque<N>),
-}
-
-impl<const N: usize> Controller<N> for BuiltinController<N> {
-    fn reset(&mut self) {
-        match self {
-            BuiltinController::ComputedTorque(c) => c.reset(),
-            BuiltinController::PdGravity(c) => c.reset(),
-            BuiltinController::OpenLoop(c) => c.reset(),
-        }
-    }
-
-    fn update(&mut self, t: f64, q: &JointVector<N>, qd: &JointVector<N>) -> JointVector<N> {
-        match self {
-            BuiltinController::ComputedTorque(c) => c.update(t, q, qd),
-            BuiltinController::PdGravity(c) => c.update(t, q, qd),
-            BuiltinController::OpenLoop(c) => c.update(t, q, qd),
-        }
-    }
-
-    fn desired(&self, t: f64) -> Option<TrajectorySample<N>> {
-        match self {
-            BuiltinController::ComputedTorque(c) => c.desired(t),
-            BuiltinController::PdGravity(c) => c.desired(t),
-            BuiltinController::OpenLoop(c) => c.desired(t),
-        }
-    }
-
-    fn gravity_hold(&mut self, q: &JointVector<N>) -> JointVector<N> {
-        match self {
-            BuiltinController::ComputedTorque(c) => c.gravity_hold(q),
-            BuiltinController::PdGravity(c) => c.gravity_hold(q),
-            BuiltinController::OpenLoop(c) => c.gravity_hold(q),
-        }
-    }
-}
-
-impl<const N: usize> TorqueInput<N> for BuiltinController<N> {
-    fn torque(&mut self, t: f64, q: &JointVector<N>, qd: &JointVector<N>) -> JointVector<N> {
-        self.update(t, q, qd)
-    }
-}
+use crate::plant::{Plant, PlantOptions};
 
 /// How the loop between plant and controller runs.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -66,8 +17,6 @@ pub struct LoopSettings {
     pub duration_s: f64,
     /// Control period, s.
     pub period_s: f64,
-    /// Commands computed from the state at `t_k` are applied from `t_{k+d}`.
-    pub delay_samples: usize,
     /// Evaluate the controller inside the integrator (open-loop profiles only).
     pub continuous: bool,
 }
@@ -85,8 +34,30 @@ pub struct SimSetup<const N: usize> {
     pub plant: Plant<N>,
     /// The rigid-body-only twin when the scenario compares with the ideal model.
     pub ideal_plant: Option<Plant<N>>,
-    pub controller: BuiltinController<N>,
+    /// The scenario's controller, with its command delay (`controller.delay_samples`).
+    pub controller: Delayed<BuiltinController<N>, N>,
     pub settings: LoopSettings,
+}
+
+/// What the HIL plant process needs: the plant and, for the recording's `q_des` and `e`
+/// columns, the trajectory the scenario's controller tracks.
+pub struct PlantSide<const N: usize> {
+    pub name: String,
+    pub plant: Plant<N>,
+    pub reference: Option<Trajectory<N>>,
+    pub settings: LoopSettings,
+}
+
+impl<const N: usize> SimSetup<N> {
+    /// The plant process's share (the controller runs in another process).
+    pub fn into_plant_side(self) -> PlantSide<N> {
+        PlantSide {
+            name: self.name,
+            plant: self.plant,
+            reference: self.controller.inner().reference().cloned(),
+            settings: self.settings,
+        }
+    }
 }
 
 fn vector<const N: usize>(field: &str, values: &[f64]) -> Result<JointVector<N>, FieldError> {
@@ -188,8 +159,8 @@ fn trajectory<const N: usize>(t: &TrajectoryConfig) -> Result<Trajectory<N>, Fie
 fn build_controller<const N: usize>(
     cfg: &ControllerConfig,
     plant_model: &RobotModel<N>,
-) -> Result<(BuiltinController<N>, usize, bool), FieldError> {
-    Ok(match cfg {
+) -> Result<(Delayed<BuiltinController<N>, N>, bool), FieldError> {
+    let (controller, model, delay, continuous) = match cfg {
         ControllerConfig::ComputedTorque {
             omega_n,
             trajectory: t,
@@ -206,9 +177,10 @@ fn build_controller<const N: usize>(
                 BuiltinController::ComputedTorque(ComputedTorque::new(
                     gains,
                     trajectory(t)?,
-                    model,
+                    model.clone(),
                 )),
-                *delay_samples as usize,
+                model,
+                *delay_samples,
                 false,
             )
         }
@@ -234,8 +206,9 @@ fn build_controller<const N: usize>(
             };
             let model = controller_model(plant_model, mismatch, *formulation)?;
             (
-                BuiltinController::PdGravity(PdGravity::new(gains, trajectory(t)?, model)),
-                *delay_samples as usize,
+                BuiltinController::PdGravity(PdGravity::new(gains, trajectory(t)?, model.clone())),
+                model,
+                *delay_samples,
                 false,
             )
         }
@@ -254,12 +227,14 @@ fn build_controller<const N: usize>(
             };
             let model = controller_model(plant_model, mismatch, *formulation)?;
             (
-                BuiltinController::OpenLoop(OpenLoopTorque::new(profile, model)),
+                BuiltinController::OpenLoop(OpenLoopTorque::new(profile, model.clone())),
+                model,
                 0,
                 *continuous,
             )
         }
-    })
+    };
+    Ok((Delayed::new(controller, delay as usize, model), continuous))
 }
 
 /// Builds the run of `scenario` on `model` (already loaded from the scenario's robot file).
@@ -290,7 +265,7 @@ pub fn build<const N: usize>(
         Some(qd) => vector::<N>("initial.qd", qd)?,
         None => JointVector::<N>::zeros(),
     };
-    let (controller, delay_samples, continuous) = build_controller(&scenario.controller, &model)?;
+    let (controller, continuous) = build_controller(&scenario.controller, &model)?;
     let ideal_plant = scenario.compare_with_ideal.then(|| {
         let ideal = PlantOptions {
             integrator: scenario.plant.integrator,
@@ -307,7 +282,6 @@ pub fn build<const N: usize>(
         settings: LoopSettings {
             duration_s: scenario.duration_s,
             period_s: scenario.period_s,
-            delay_samples,
             continuous,
         },
     })

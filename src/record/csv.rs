@@ -3,7 +3,7 @@
 use std::io::Write;
 use std::path::Path;
 
-use super::run::Row;
+use super::Row;
 
 /// Column names: `t, q1..qN, qd1..qdN, tau1..tauN` and, with a reference trajectory,
 /// `q1_des.., qd1_des.., qdd1_des.., e1..eN` (`e = q_des - q`).
@@ -94,55 +94,4 @@ pub fn write_trajectory_csv<const N: usize>(
         out.write(row)?;
     }
     out.finish()
-}
-
-/// A CSV table read back: header names and numeric rows.
-#[derive(Clone, Debug)]
-pub struct CsvTable {
-    pub columns: Vec<String>,
-    pub rows: Vec<Vec<f64>>,
-}
-
-impl CsvTable {
-    /// Index of a column by name.
-    pub fn column(&self, name: &str) -> Option<usize> {
-        self.columns.iter().position(|c| c == name)
-    }
-
-    /// All values of a named column.
-    pub fn values(&self, name: &str) -> Option<Vec<f64>> {
-        let i = self.column(name)?;
-        Some(self.rows.iter().map(|r| r[i]).collect())
-    }
-}
-
-/// Reads a trajectory CSV (ours or the reference's): `#` lines skipped, then a header.
-pub fn read_trajectory_csv(path: &Path) -> Result<CsvTable, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut lines = text
-        .lines()
-        .filter(|l| !l.starts_with('#') && !l.trim().is_empty());
-    let header = lines
-        .next()
-        .ok_or_else(|| format!("{}: no header", path.display()))?;
-    let columns: Vec<String> = header.split(',').map(|s| s.trim().to_string()).collect();
-    let mut rows = Vec::new();
-    for (n, line) in lines.enumerate() {
-        let row: Vec<f64> = line
-            .split(',')
-            .map(|s| s.trim().parse::<f64>())
-            .collect::<Result<_, _>>()
-            .map_err(|e| format!("{}: data row {}: {e}", path.display(), n + 1))?;
-        if row.len() != columns.len() {
-            return Err(format!(
-                "{}: data row {} has {} fields, header has {}",
-                path.display(),
-                n + 1,
-                row.len(),
-                columns.len()
-            ));
-        }
-        rows.push(row);
-    }
-    Ok(CsvTable { columns, rows })
 }

@@ -1,24 +1,10 @@
-//! PNG plots of a run (plotters, DejaVu Sans embedded: no system fonts needed).
+//! The PNG plots of a run's trajectory: joints, tracking errors, torques, one panel per joint.
 
 use std::path::{Path, PathBuf};
-use std::sync::Once;
 
 use plotters::prelude::*;
 
-use super::run::{Row, RunRecord};
-
-static FONT: Once = Once::new();
-
-pub(crate) fn register_font() {
-    FONT.call_once(|| {
-        // The embedded font is valid; a failure would only mean text-less plots.
-        let _ = plotters::style::register_font(
-            "sans-serif",
-            FontStyle::Normal,
-            dejavu::sans::regular(),
-        );
-    });
-}
+use crate::record::{Row, RunRecord};
 
 /// One line on a panel.
 struct Line {
@@ -29,7 +15,7 @@ struct Line {
 
 /// Draws one panel per joint in a grid of three columns.
 fn joint_grid(path: &Path, title: &str, unit: &str, panels: &[Vec<Line>]) -> Result<(), String> {
-    register_font();
+    super::register_font();
     let n = panels.len();
     let rows = n.div_ceil(3);
     let root = BitMapBackend::new(path, (1500, 380 * rows as u32 + 50)).into_drawing_area();

@@ -2,7 +2,7 @@
 
 use serde::Serialize;
 
-use super::run::{Row, RunRecord};
+use super::{Row, RunRecord};
 use crate::plant::FaultCounters;
 
 /// Start of the window over which tracking errors are summarised, s (after the initial

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::LatencyHistogram;
+use crate::timing::LatencyHistogram;
 
 /// Writes a PNG with one line per non-empty histogram.
 pub fn plot_percentiles(
@@ -13,7 +13,7 @@ pub fn plot_percentiles(
     title: &str,
     histograms: &[&LatencyHistogram],
 ) -> Result<(), String> {
-    crate::sim::plots::register_font();
+    super::register_font();
     let err = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
     let root = BitMapBackend::new(path, (1200, 700)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;

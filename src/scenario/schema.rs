@@ -5,7 +5,8 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use super::{validate, ConfigError, FieldError};
+use super::HilConfig;
+use crate::config::{self, ConfigError};
 use crate::control::Formulation;
 use crate::plant::PlantOptions;
 
@@ -39,105 +40,6 @@ pub struct Scenario {
     /// How plant and controller run as separate processes (`armhil run`).
     #[serde(default)]
     pub hil: HilConfig,
-}
-
-/// Realtime: the plant owns a 1 kHz clock and a deadline. Lockstep: the plant waits for every
-/// torque, as fast as the pair can go (bit-identical to `armhil sim`).
-#[derive(
-    Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize, Default, clap::ValueEnum,
-)]
-#[serde(rename_all = "snake_case")]
-pub enum HilMode {
-    #[default]
-    Realtime,
-    Lockstep,
-}
-
-/// What the plant applies when the torque misses its deadline.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum MissPolicy {
-    #[default]
-    HoldLast,
-    Zero,
-}
-
-/// HIL settings (`[hil]`); every field has a default.
-#[derive(Clone, Debug, PartialEq, Deserialize, serde::Serialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct HilConfig {
-    pub mode: HilMode,
-    /// Torque deadline after the state is published, µs.
-    pub deadline_us: u64,
-    pub on_miss: MissPolicy,
-    /// Consecutive misses that fault the plant (it brakes and holds position).
-    pub max_consecutive_misses: u32,
-    /// Resume stepping when a controller answers again after a fault.
-    pub resume_after_fault: bool,
-    /// The run fails (non-zero exit) below this share of ticks answered in time, %.
-    pub required_compliance_percent: f64,
-    /// Spin on the subscriber instead of blocking on events (dedicated cores only).
-    pub busy_poll: bool,
-    /// Sleep until this long before each tick, then spin; 0 = plain clock_nanosleep, µs.
-    pub spin_us: u64,
-    /// Tick phase relative to the millisecond grid, µs (off the kernel's 250 Hz tick).
-    pub phase_offset_us: u64,
-    /// CPU for the plant and for the controller (none: no pinning).
-    pub plant_cpu: Option<usize>,
-    pub controller_cpu: Option<usize>,
-    /// SCHED_FIFO priorities (none: SCHED_OTHER).
-    pub plant_priority: Option<i32>,
-    pub controller_priority: Option<i32>,
-    pub lock_memory: bool,
-    /// Hold /dev/cpu_dma_latency at 0 during the run.
-    pub cpu_dma_latency: bool,
-    /// The controller gives up when no state arrives for this long, ms.
-    pub plant_timeout_ms: u64,
-    /// Both sides wait this long for their peer at start, ms.
-    pub startup_timeout_ms: u64,
-    /// One status line per this many seconds of run time (0: none).
-    pub status_interval_s: f64,
-}
-
-impl HilConfig {
-    /// The same without real-time settings: no pinning, no SCHED_FIFO, no mlockall, no
-    /// PM-QoS (`--no-rt`; for a process that applies its own, or shares the cores).
-    pub fn without_rt(self) -> Self {
-        HilConfig {
-            plant_cpu: None,
-            controller_cpu: None,
-            plant_priority: None,
-            controller_priority: None,
-            lock_memory: false,
-            cpu_dma_latency: false,
-            ..self
-        }
-    }
-}
-
-impl Default for HilConfig {
-    fn default() -> Self {
-        HilConfig {
-            mode: HilMode::Realtime,
-            deadline_us: 500,
-            on_miss: MissPolicy::HoldLast,
-            max_consecutive_misses: 20,
-            resume_after_fault: true,
-            required_compliance_percent: 99.0,
-            busy_poll: false,
-            spin_us: 50,
-            phase_offset_us: 500,
-            plant_cpu: Some(0),
-            controller_cpu: Some(1),
-            plant_priority: Some(80),
-            controller_priority: Some(70),
-            lock_memory: true,
-            cpu_dma_latency: true,
-            plant_timeout_ms: 1000,
-            startup_timeout_ms: 10_000,
-            status_interval_s: 1.0,
-        }
-    }
 }
 
 fn default_period() -> f64 {
@@ -415,7 +317,7 @@ pub const MAX_DELAY_SAMPLES: u32 = 100;
 impl Scenario {
     /// Loads and validates a scenario; `robot` is resolved relative to the file.
     pub fn load(path: &Path) -> Result<Scenario, ConfigError> {
-        let text = super::read_input_file(path)?;
+        let text = config::read_input_file(path)?;
         let mut scenario = Scenario::parse(&text, path)?;
         if let Some(robot) = &scenario.robot {
             if robot.is_relative() {
@@ -437,131 +339,10 @@ impl Scenario {
     }
 
     /// The robot description: the file the scenario names, or the built-in IRB 120.
-    pub fn load_robot(&self) -> Result<super::RobotDescription, ConfigError> {
+    pub fn load_robot(&self) -> Result<config::RobotDescription, ConfigError> {
         match &self.robot {
-            Some(path) => super::load_description(path),
-            None => Ok(super::irb120_description()),
+            Some(path) => config::load_description(path),
+            None => Ok(config::irb120_description()),
         }
     }
-
-    /// Every range check of the scenario (run again after command-line overrides).
-    pub fn validate(&self) -> Result<(), FieldError> {
-        use validate::physical::{MAX_PERIODS, MAX_PERIOD_S, MIN_PERIOD_S};
-        validate::file_name("name", &self.name)?;
-        validate::positive("duration_s", self.duration_s)?;
-        validate::within("period_s", self.period_s, MIN_PERIOD_S, MAX_PERIOD_S, "s")?;
-        validate::within(
-            "duration_s",
-            self.duration_s,
-            0.0,
-            MAX_PERIODS * self.period_s,
-            "s (a billion periods)",
-        )?;
-        let p = &self.plant;
-        if p.substeps == 0 || p.substeps > 10_000 {
-            return Err(FieldError::new(
-                "plant.substeps",
-                p.substeps,
-                "must be 1 to 10000",
-            ));
-        }
-        validate::positive("plant.max_command_torque", p.max_command_torque)?;
-        if let Some(stops) = &p.end_stops {
-            validate::positive("plant.end_stops.natural_frequency", stops.natural_frequency)?;
-            validate::non_negative("plant.end_stops.damping_ratio", stops.damping_ratio)?;
-        }
-        validate::non_negative(
-            "plant.sensor.position_noise_std",
-            p.sensor.position_noise_std,
-        )?;
-        validate::non_negative(
-            "plant.sensor.velocity_noise_std",
-            p.sensor.velocity_noise_std,
-        )?;
-        let delay = match &self.controller {
-            ControllerConfig::ComputedTorque { delay_samples, .. }
-            | ControllerConfig::PdGravity { delay_samples, .. } => *delay_samples,
-            ControllerConfig::OpenLoop { frequency_hz, .. } => {
-                validate::finite("controller.frequency_hz", *frequency_hz)?;
-                0
-            }
-        };
-        let h = &self.hil;
-        if h.deadline_us == 0 || h.deadline_us as f64 > self.period_s * 1e6 {
-            return Err(FieldError::new(
-                "hil.deadline_us",
-                h.deadline_us,
-                "must be within the control period",
-            ));
-        }
-        if !(0.0..=100.0).contains(&h.required_compliance_percent) {
-            return Err(FieldError::new(
-                "hil.required_compliance_percent",
-                h.required_compliance_percent,
-                "must be 0 to 100",
-            ));
-        }
-        for (field, p) in [
-            ("hil.plant_priority", h.plant_priority),
-            ("hil.controller_priority", h.controller_priority),
-        ] {
-            if let Some(p) = p {
-                if !(1..=99).contains(&p) {
-                    return Err(FieldError::new(
-                        field,
-                        p,
-                        "SCHED_FIFO priorities are 1 to 99",
-                    ));
-                }
-            }
-        }
-        validate::non_negative("hil.status_interval_s", h.status_interval_s)?;
-        if delay > MAX_DELAY_SAMPLES {
-            return Err(FieldError::new(
-                "controller.delay_samples",
-                delay,
-                format!("must be at most {MAX_DELAY_SAMPLES}"),
-            ));
-        }
-        Ok(())
-    }
-}
-
-/// Checks a per-joint array: `dof` finite numbers.
-pub fn joint_array(field: &str, values: &[f64], dof: usize) -> Result<Vec<f64>, FieldError> {
-    if values.len() != dof {
-        return Err(FieldError::new(
-            field,
-            values,
-            format!("expected an array of {dof} numbers (one per joint)"),
-        ));
-    }
-    validate::all_finite(field, values)?;
-    Ok(values.to_vec())
-}
-
-/// Checks a per-joint array of positive numbers.
-pub fn positive_joint_array(
-    field: &str,
-    values: &[f64],
-    dof: usize,
-) -> Result<Vec<f64>, FieldError> {
-    let v = joint_array(field, values, dof)?;
-    for (i, x) in v.iter().enumerate() {
-        validate::positive(&format!("{field}[{i}]"), *x)?;
-    }
-    Ok(v)
-}
-
-/// Checks a per-joint array of non-negative numbers.
-pub fn non_negative_joint_array(
-    field: &str,
-    values: &[f64],
-    dof: usize,
-) -> Result<Vec<f64>, FieldError> {
-    let v = joint_array(field, values, dof)?;
-    for (i, x) in v.iter().enumerate() {
-        validate::non_negative(&format!("{field}[{i}]"), *x)?;
-    }
-    Ok(v)
 }

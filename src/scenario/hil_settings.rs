@@ -1,0 +1,102 @@
+//! The `[hil]` table of a scenario: how plant and controller run as separate processes.
+
+use serde::Deserialize;
+
+/// Realtime: the plant owns a 1 kHz clock and a deadline. Lockstep: the plant waits for every
+/// torque, as fast as the pair can go (bit-identical to `armhil sim`).
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize, Default, clap::ValueEnum,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum HilMode {
+    #[default]
+    Realtime,
+    Lockstep,
+}
+
+/// What the plant applies when the torque misses its deadline.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, serde::Serialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum MissPolicy {
+    #[default]
+    HoldLast,
+    Zero,
+}
+
+/// HIL settings (`[hil]`); every field has a default.
+#[derive(Clone, Debug, PartialEq, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct HilConfig {
+    pub mode: HilMode,
+    /// Torque deadline after the state is published, µs.
+    pub deadline_us: u64,
+    pub on_miss: MissPolicy,
+    /// Consecutive misses that fault the plant (it brakes and holds position).
+    pub max_consecutive_misses: u32,
+    /// Resume stepping when a controller answers again after a fault.
+    pub resume_after_fault: bool,
+    /// The run fails (non-zero exit) below this share of ticks answered in time, %.
+    pub required_compliance_percent: f64,
+    /// Spin on the subscriber instead of blocking on events (dedicated cores only).
+    pub busy_poll: bool,
+    /// Sleep until this long before each tick, then spin; 0 = plain clock_nanosleep, µs.
+    pub spin_us: u64,
+    /// Tick phase relative to the millisecond grid, µs (off the kernel's 250 Hz tick).
+    pub phase_offset_us: u64,
+    /// CPU for the plant and for the controller (none: no pinning).
+    pub plant_cpu: Option<usize>,
+    pub controller_cpu: Option<usize>,
+    /// SCHED_FIFO priorities (none: SCHED_OTHER).
+    pub plant_priority: Option<i32>,
+    pub controller_priority: Option<i32>,
+    pub lock_memory: bool,
+    /// Hold /dev/cpu_dma_latency at 0 during the run.
+    pub cpu_dma_latency: bool,
+    /// The controller gives up when no state arrives for this long, ms.
+    pub plant_timeout_ms: u64,
+    /// Both sides wait this long for their peer at start, ms.
+    pub startup_timeout_ms: u64,
+    /// One status line per this many seconds of run time (0: none).
+    pub status_interval_s: f64,
+}
+
+impl HilConfig {
+    /// The same without real-time settings: no pinning, no SCHED_FIFO, no mlockall, no
+    /// PM-QoS (`--no-rt`; for a process that applies its own, or shares the cores).
+    pub fn without_rt(self) -> Self {
+        HilConfig {
+            plant_cpu: None,
+            controller_cpu: None,
+            plant_priority: None,
+            controller_priority: None,
+            lock_memory: false,
+            cpu_dma_latency: false,
+            ..self
+        }
+    }
+}
+
+impl Default for HilConfig {
+    fn default() -> Self {
+        HilConfig {
+            mode: HilMode::Realtime,
+            deadline_us: 500,
+            on_miss: MissPolicy::HoldLast,
+            max_consecutive_misses: 20,
+            resume_after_fault: true,
+            required_compliance_percent: 99.0,
+            busy_poll: false,
+            spin_us: 50,
+            phase_offset_us: 500,
+            plant_cpu: Some(0),
+            controller_cpu: Some(1),
+            plant_priority: Some(80),
+            controller_priority: Some(70),
+            lock_memory: true,
+            cpu_dma_latency: true,
+            plant_timeout_ms: 1000,
+            startup_timeout_ms: 10_000,
+            status_interval_s: 1.0,
+        }
+    }
+}
