@@ -300,9 +300,7 @@ impl<'a> PlantLoop<'a> {
             self.counters.missed += 1;
             self.counters.ticks += 1;
             let held = self.last_torque;
-            let applied = self.actuate(&held);
-            self.record_tick(k, &applied, true, f64::NAN);
-            self.advance();
+            self.apply(k, &held, true, f64::NAN, true);
             k += 1;
         }
         k
@@ -379,13 +377,7 @@ impl<'a> PlantLoop<'a> {
                 (held, true, f64::NAN)
             }
         };
-        let applied = self.actuate(&command);
-        self.record_tick(k, &applied, missed, rtt_us);
-        if !last {
-            let before = monotonic_ns();
-            self.advance();
-            self.latency.step_compute.record_ns(monotonic_ns() - before);
-        }
+        self.apply(k, &command, missed, rtt_us, !last);
         Ok(())
     }
 
@@ -437,6 +429,25 @@ impl<'a> PlantLoop<'a> {
         );
         // Off the hot path from here on (we are braked): clear what a dead peer left.
         self.endpoint.cleanup_dead_nodes();
+    }
+
+    /// Tick k's update: actuate `command` (sanitised, or none while braked), record the tick,
+    /// then, unless it is the run's last, step the plant over the period (timed).
+    fn apply(
+        &mut self,
+        k: u64,
+        command: &JointVector<JOINTS>,
+        missed: bool,
+        round_trip_us: f64,
+        step: bool,
+    ) {
+        let applied = self.actuate(command);
+        self.record_tick(k, &applied, missed, round_trip_us);
+        if step {
+            let before = monotonic_ns();
+            self.advance();
+            self.latency.step_compute.record_ns(monotonic_ns() - before);
+        }
     }
 
     /// The torque the plant applies over this period: `command` sanitised (bad values
