@@ -48,7 +48,8 @@ enum Command {
         #[arg(long)]
         no_plots: bool,
     },
-    /// Evaluate kinematics and dynamics of a model for a list of states (JSON out on stdout).
+    /// Evaluate kinematics and dynamics of a model for a list of states (JSON out on stdout:
+    /// T06 for a D-H table, T_tip for a URDF, M, g, c_qd, nle, C, rnea_tau, aba_qdd, energies).
     Eval {
         /// Robot description: a .toml D-H config or a .urdf file.
         #[arg(long)]
@@ -56,13 +57,36 @@ enum Command {
         /// JSON array of states {q, qd, qdd, tau}, or an object with a "samples" array.
         #[arg(long)]
         states: PathBuf,
+        /// Gravity in the root frame, m/s^2 (default: the TOML file's; 0,0,-9.81 for a URDF).
+        #[arg(long, value_parser = config::parse_gravity, allow_hyphen_values = true)]
+        gravity: Option<[f64; 3]>,
+        /// The URDF link reported as T_tip (default: the child link of the last moving joint).
+        #[arg(long)]
+        tip: Option<String>,
+        /// Hold a URDF joint fixed: NAME (at 0) or NAME=POSITION (rad or m); repeatable.
+        #[arg(long = "lock")]
+        lock_joints: Vec<config::LockedJoint>,
     },
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
-        Command::Eval { model, states } => run_eval(&model, &states),
+        Command::Eval {
+            model,
+            states,
+            gravity,
+            tip,
+            lock_joints,
+        } => run_eval(
+            &model,
+            &states,
+            &config::LoadOptions {
+                lock_joints,
+                gravity,
+                tip,
+            },
+        ),
         Command::Run { hil, out } => run_command::run(&hil, out.as_deref()),
         Command::Sim {
             scenario,
@@ -77,8 +101,12 @@ pub(crate) fn bad_input(message: impl std::fmt::Display) -> ExitCode {
     ExitCode::from(armhil::exit_code::BAD_INPUT)
 }
 
-fn run_eval(model_path: &std::path::Path, states_path: &std::path::Path) -> ExitCode {
-    let description = match config::load_description(model_path) {
+fn run_eval(
+    model_path: &std::path::Path,
+    states_path: &std::path::Path,
+    options: &config::LoadOptions,
+) -> ExitCode {
+    let description = match config::load_description_with(model_path, options) {
         Ok(d) => d,
         Err(e) => return bad_input(e),
     };
@@ -87,13 +115,17 @@ fn run_eval(model_path: &std::path::Path, states_path: &std::path::Path) -> Exit
         Err(e) => return bad_input(e),
     };
     let dof = description.dof();
+    let pose_field = match description.tip_link {
+        None => eval::PoseField::T06,
+        Some(_) => eval::PoseField::Tip,
+    };
     let states = match eval::parse_states(&text, dof) {
         Ok(s) => s,
         Err(e) => return bad_input(format!("{}: {e}", states_path.display())),
     };
     let results = armhil::with_dof!(dof, N => {
         match description.into_model::<N>() {
-            Ok(model) => eval::evaluate_all(&model, &states),
+            Ok(model) => eval::evaluate_all(&model, &states, pose_field),
             Err(e) => return bad_input(e.in_file(model_path)),
         }
     }, else return bad_input(ConfigError::Unsupported {

@@ -73,11 +73,25 @@ pub fn parse_states(text: &str, dof: usize) -> Result<Vec<EvalState>, StatesPars
         .collect()
 }
 
+/// Under which name the tip pose is reported.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PoseField {
+    /// `T06`: D-H frame N of a D-H table (the IRB 120 reference's name).
+    T06,
+    /// `T_tip`: the URDF tip link (the arms' reference files' name).
+    Tip,
+}
+
 /// The quantities reported for one state (field names of the reference file).
 #[derive(Clone, Debug, Serialize)]
 #[allow(non_snake_case)]
 pub struct EvalResult {
-    pub T06: Vec<Vec<f64>>,
+    /// The tip pose (4x4) for a D-H table.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub T06: Option<Vec<Vec<f64>>>,
+    /// The tip pose (4x4) for a URDF.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub T_tip: Option<Vec<Vec<f64>>>,
     pub M: Vec<Vec<f64>>,
     pub g: Vec<f64>,
     pub c_qd: Vec<f64>,
@@ -102,17 +116,19 @@ pub fn evaluate<const N: usize>(
     model: &RobotModel<N>,
     ws: &mut Workspace<N>,
     s: &EvalState,
+    pose_field: PoseField,
 ) -> EvalResult {
     let q = JointVector::<N>::from_column_slice(&s.q);
     let qd = JointVector::<N>::from_column_slice(&s.qd);
     let qdd = JointVector::<N>::from_column_slice(&s.qdd);
     let tau = JointVector::<N>::from_column_slice(&s.tau);
     dynamics::forward_kinematics(model, ws, &q);
-    let t06 = dynamics::flange_pose(model, ws);
+    let tip = rows(&dynamics::flange_pose(model, ws));
     let g = dynamics::gravity(model, ws, &q);
     let nle = dynamics::nonlinear_effects(model, ws, &q, &qd);
     EvalResult {
-        T06: rows(&t06),
+        T06: (pose_field == PoseField::T06).then(|| tip.clone()),
+        T_tip: (pose_field == PoseField::Tip).then_some(tip),
         M: rows(&dynamics::crba(model, ws, &q)),
         g: g.as_slice().to_vec(),
         c_qd: (nle - g).as_slice().to_vec(),
@@ -129,7 +145,11 @@ pub fn evaluate<const N: usize>(
 pub fn evaluate_all<const N: usize>(
     model: &RobotModel<N>,
     states: &[EvalState],
+    pose_field: PoseField,
 ) -> Vec<EvalResult> {
     let mut ws = Workspace::new(model);
-    states.iter().map(|s| evaluate(model, &mut ws, s)).collect()
+    states
+        .iter()
+        .map(|s| evaluate(model, &mut ws, s, pose_field))
+        .collect()
 }

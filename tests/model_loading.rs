@@ -141,13 +141,13 @@ fn prismatic_and_floating_joints_are_refused_by_name() {
     );
     assert_mentions(
         &urdf_error(&text),
-        &["arm.urdf", "j3", "Prismatic", "revolute"],
+        &["arm.urdf", "j3", "prismatic", "revolute", "lock_joints"],
     );
     let text = common::GENERAL_ARM_URDF.replace(
         r#"name="j1" type="revolute""#,
         r#"name="j1" type="floating""#,
     );
-    assert_mentions(&urdf_error(&text), &["j1", "Floating"]);
+    assert_mentions(&urdf_error(&text), &["j1", "floating", "lock"]);
 }
 
 #[test]
@@ -189,7 +189,22 @@ fn urdf_fixed_links_are_lumped_and_flange_found() {
     assert_eq!(model.joints[0].friction.viscous_coefficient, 0.5);
     // l4 (1.0 kg) and its fixed sensor (0.2 kg) form one body.
     assert!((model.links[3].mass - 1.2).abs() < 1e-12);
-    assert!((model.flange.translation.z - 0.05).abs() < 1e-12);
+    // The tip is the last joint's child link (l7) unless a link on that body is named.
+    assert_eq!(model.flange, armhil::model::Placement::IDENTITY);
+    let options = config::LoadOptions {
+        tip: Some("tool0".into()),
+        ..Default::default()
+    };
+    let tool = config::parse_description_with(
+        common::GENERAL_ARM_URDF,
+        Path::new("general7.urdf"),
+        &options,
+    )
+    .unwrap();
+    assert!((tool.flange.translation.z - 0.05).abs() < 1e-12);
+    assert_eq!(tool.tip_link.as_deref(), Some("tool0"));
+    // A URDF carries no gravity: 9.81 m/s^2 down unless told otherwise.
+    assert_eq!(model.gravity, nalgebra::Vector3::new(0.0, 0.0, -9.81));
 }
 
 #[test]

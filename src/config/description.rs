@@ -12,8 +12,12 @@ pub struct RobotDescription {
     pub joints: Vec<JointModel>,
     pub links: Vec<LinkInertia>,
     pub link_frames: Vec<Placement>,
+    /// The tip's pose in the last body (the D-H flange, or the URDF tip link), reported by
+    /// forward kinematics and used by the flange Jacobian.
     pub flange: Placement,
     pub gravity: Vector3<f64>,
+    /// The URDF link the tip is (None: a D-H table, whose tip is D-H frame N, `T0N`).
+    pub tip_link: Option<String>,
 }
 
 impl RobotDescription {

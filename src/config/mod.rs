@@ -4,11 +4,13 @@
 //! Every number is checked at load (by the parser that reads it); an error names the file, the field and the bad value.
 
 mod description;
+mod load_options;
 mod robot_toml;
 mod urdf;
 pub(crate) mod validate;
 
 pub use description::RobotDescription;
+pub use load_options::{parse_gravity, LoadOptions, LockedJoint, URDF_DEFAULT_GRAVITY};
 pub use validate::{joint_array, non_negative_joint_array, positive_joint_array};
 
 use std::path::{Path, PathBuf};
@@ -100,15 +102,50 @@ pub fn read_input_file(path: &Path) -> Result<String, ConfigError> {
 
 /// Loads a robot description from a `.toml` (D-H table) or `.urdf` file and validates it.
 pub fn load_description(path: &Path) -> Result<RobotDescription, ConfigError> {
-    parse_description(&read_input_file(path)?, path)
+    load_description_with(path, &LoadOptions::default())
+}
+
+/// [`load_description`] with locked joints, gravity and tip from `options`.
+pub fn load_description_with(
+    path: &Path,
+    options: &LoadOptions,
+) -> Result<RobotDescription, ConfigError> {
+    parse_description_with(&read_input_file(path)?, path, options)
 }
 
 /// Parses description text; the format follows `path`'s extension (`.toml`, `.urdf` or
 /// `.xml`), and `path` names the source in errors.
 pub fn parse_description(text: &str, path: &Path) -> Result<RobotDescription, ConfigError> {
+    parse_description_with(text, path, &LoadOptions::default())
+}
+
+/// [`parse_description`] with `options`. A D-H table has no joints to lock and one tip (D-H
+/// frame N): asking for either is an error; gravity replaces the file's.
+pub fn parse_description_with(
+    text: &str,
+    path: &Path,
+    options: &LoadOptions,
+) -> Result<RobotDescription, ConfigError> {
     match path.extension().and_then(|e| e.to_str()) {
-        Some("toml") => robot_toml::parse(text, path),
-        Some("urdf") | Some("xml") => urdf::parse(text, path),
+        Some("toml") => {
+            let not_for_dh = |what: &str| ConfigError::Unsupported {
+                file: path.to_path_buf(),
+                what: format!("{what} on a D-H table (it applies to URDF models)"),
+            };
+            if !options.lock_joints.is_empty() {
+                return Err(not_for_dh("lock_joints"));
+            }
+            if options.tip.is_some() {
+                return Err(not_for_dh("a tip link"));
+            }
+            let mut description = robot_toml::parse(text, path)?;
+            if let Some(g) = options.gravity {
+                validate::gravity("gravity", &g).map_err(|e| e.in_file(path))?;
+                description.gravity = g.into();
+            }
+            Ok(description)
+        }
+        Some("urdf") | Some("xml") => urdf::parse(text, path, options),
         _ => Err(ConfigError::UnknownFormat {
             file: path.to_path_buf(),
         }),

@@ -171,5 +171,6 @@ pub(super) fn parse(text: &str, file: &Path) -> Result<RobotDescription, ConfigE
         link_frames,
         flange: previous_dh,
         gravity,
+        tip_link: None,
     })
 }

@@ -1,26 +1,30 @@
 //! URDF import of a serial chain of revolute joints.
 //!
 //! Links behind fixed joints are lumped into the moving body they hang from (their
-//! inertias merged by the parallel-axis theorem). Body frames are the URDF joint frames; the
-//! flange is the first leaf link hanging by fixed joints from the last moving body (identity
-//! if there is none). Links before the first moving joint are the fixed base. URDF carries no
-//! gravity: armhil uses `[0, 0, -9.807]` m/s² (the paper's value). `<dynamics friction
-//! damping>` become the Coulomb (and breakaway) torque and the viscous coefficient, with a
-//! breakaway velocity of 0.1 rad/s (Simscape's default); armature is 0.
+//! inertias merged by the parallel-axis theorem). Body frames are the URDF joint frames (a
+//! joint's frame is its child link's). The tip is the child link of the last moving joint,
+//! or the link [`LoadOptions::tip`] names on the last body. Links before the first moving
+//! joint are the fixed base. A URDF carries no gravity: [`URDF_DEFAULT_GRAVITY`] (9.81 m/s²
+//! down) unless [`LoadOptions::gravity`] says otherwise. `<limit effort velocity>` become the
+//! drive's limits; `<dynamics friction damping>` the Coulomb (and breakaway) torque and the
+//! viscous coefficient of eq. 21, with a breakaway velocity of 0.1 rad/s (Simscape's default);
+//! armature is 0. `<visual>` and `<collision>` (meshes) are never read.
 //!
-//! Refused with an error that names the joint or link: prismatic, floating, planar and
-//! spherical joints, and branches (a link from which two chains with moving joints leave).
+//! A joint in [`LoadOptions::lock_joints`] becomes fixed at its position (rotation about or
+//! translation along its axis). Refused with an error that names the joint or link:
+//! prismatic, floating, planar and spherical joints and mimic joints that are not locked (the
+//! message says how to lock them), and branches (a link from which two chains with moving
+//! joints leave).
 
 use std::collections::HashMap;
 use std::path::Path;
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::{validate, ConfigError, FieldError, RobotDescription};
-use crate::model::{FrictionParams, JointModel, LinkInertia, Placement};
+use super::load_options::URDF_DEFAULT_GRAVITY;
+use super::{validate, ConfigError, FieldError, LoadOptions, RobotDescription};
+use crate::model::{rotation_about_axis, FrictionParams, JointModel, LinkInertia, Placement};
 
-/// Gravity used for URDF models, m/s².
-pub const URDF_GRAVITY: [f64; 3] = [0.0, 0.0, -9.807];
 /// Breakaway velocity given to URDF `<dynamics friction>`, rad/s.
 pub const URDF_BREAKAWAY_VELOCITY: f64 = 0.1;
 
@@ -28,6 +32,8 @@ struct Tree<'a> {
     robot: &'a urdf_rs::Robot,
     links: HashMap<&'a str, &'a urdf_rs::Link>,
     children: HashMap<&'a str, Vec<&'a urdf_rs::Joint>>,
+    /// Locked joints and their positions.
+    locked: HashMap<&'a str, f64>,
 }
 
 impl<'a> Tree<'a> {
@@ -35,13 +41,71 @@ impl<'a> Tree<'a> {
         self.children.get(link).is_some_and(|joints| {
             joints
                 .iter()
-                .any(|j| is_moving(j) || self.has_moving_joint(&j.child.link))
+                .any(|j| self.is_moving(j) || self.has_moving_joint(&j.child.link))
         })
+    }
+
+    /// Not fixed and not locked.
+    fn is_moving(&self, joint: &urdf_rs::Joint) -> bool {
+        !matches!(joint.joint_type, urdf_rs::JointType::Fixed)
+            && !self.locked.contains_key(joint.name.as_str())
+    }
+
+    /// The pose of the joint's child link in its parent: `<origin>`, and for a locked joint
+    /// its motion at the locked position (`R(axis, q)` or a shift `q axis`).
+    fn placement(&self, joint: &urdf_rs::Joint) -> Result<Placement, FieldError> {
+        let origin = joint_placement(joint)?;
+        let Some(&position) = self.locked.get(joint.name.as_str()) else {
+            return Ok(origin);
+        };
+        let axis = Vector3::from(joint.axis.xyz.0);
+        let unit = axis.try_normalize(1e-12).unwrap_or_else(Vector3::z);
+        let motion = match joint.joint_type {
+            urdf_rs::JointType::Prismatic => Placement::new(Matrix3::identity(), unit * position),
+            urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
+                Placement::new(rotation_about_axis(&unit, position), Vector3::zeros())
+            }
+            _ => Placement::IDENTITY,
+        };
+        Ok(origin * motion)
     }
 }
 
-fn is_moving(joint: &urdf_rs::Joint) -> bool {
-    !matches!(joint.joint_type, urdf_rs::JointType::Fixed)
+/// Every joint armhil cannot drive (prismatic, planar, floating, spherical, mimic) must be
+/// locked; each locked name must exist.
+fn check_joint_kinds(
+    robot: &urdf_rs::Robot,
+    locked: &HashMap<&str, f64>,
+    file: &Path,
+) -> Result<(), ConfigError> {
+    for name in locked.keys() {
+        if !robot.joints.iter().any(|j| j.name == *name) {
+            let names: Vec<&str> = robot.joints.iter().map(|j| j.name.as_str()).collect();
+            return Err(unsupported(
+                file,
+                format!("lock_joints names joint '{name}', which the URDF does not have (its joints: {names:?})"),
+            ));
+        }
+    }
+    for joint in &robot.joints {
+        if locked.contains_key(joint.name.as_str()) {
+            continue;
+        }
+        let kind = match joint.joint_type {
+            urdf_rs::JointType::Fixed => continue,
+            _ if joint.mimic.is_some() => "a mimic joint".to_string(),
+            urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => continue,
+            ref other => format!("{other:?}").to_lowercase(),
+        };
+        return Err(unsupported(
+            file,
+            format!(
+                "joint '{0}' is {kind}; armhil drives revolute joints only: lock it, with lock_joints = [{{ name = \"{0}\", position = 0.0 }}] in the scenario, or armhil eval --lock {0}=0",
+                joint.name
+            ),
+        ));
+    }
+    Ok(())
 }
 
 fn link_inertia(link: &urdf_rs::Link) -> LinkInertia {
@@ -134,12 +198,18 @@ fn joint_placement(joint: &urdf_rs::Joint) -> Result<Placement, FieldError> {
 struct Chain {
     joints: Vec<JointModel>,
     links: Vec<LinkInertia>,
-    flange: Option<Placement>,
+    /// Each link on a moving body: the body's index and the link's pose in it.
+    link_poses: HashMap<String, (usize, Placement)>,
+    /// The child link of each moving joint (the body's own frame).
+    body_links: Vec<String>,
 }
 
 impl Chain {
     /// Merges `link` (at pose `pose` in the current body) into the current body, if any.
     fn lump(&mut self, link: &urdf_rs::Link, pose: &Placement) {
+        if let Some(body) = self.links.len().checked_sub(1) {
+            self.link_poses.insert(link.name.clone(), (body, *pose));
+        }
         let inertia = link_inertia(link).transformed(pose);
         if let Some(body) = self.links.last_mut() {
             if inertia.mass > 0.0 {
@@ -179,7 +249,7 @@ fn walk(
     let joints = tree.children.get(link_name).cloned().unwrap_or_default();
     let (onward, leaves): (Vec<_>, Vec<_>) = joints
         .into_iter()
-        .partition(|j| is_moving(j) || tree.has_moving_joint(&j.child.link));
+        .partition(|j| tree.is_moving(j) || tree.has_moving_joint(&j.child.link));
     if onward.len() > 1 {
         let names: Vec<&str> = onward.iter().map(|j| j.name.as_str()).collect();
         return Err(unsupported(
@@ -188,20 +258,15 @@ fn walk(
         ));
     }
     for leaf in leaves {
-        let leaf_pose = pose * joint_placement(leaf).map_err(|e| e.in_file(file))?;
-        let before = chain.links.len();
+        let leaf_pose = pose * tree.placement(leaf).map_err(|e| e.in_file(file))?;
         walk(tree, file, &leaf.child.link, leaf_pose, chain)?;
-        if chain.flange.is_none() && before == chain.links.len() && before > 0 && onward.is_empty()
-        {
-            chain.flange = Some(deepest_leaf(tree, &leaf.child.link, leaf_pose));
-        }
     }
     let Some(next) = onward.first() else {
         return Ok(());
     };
-    let placement = pose * joint_placement(next).map_err(|e| e.in_file(file))?;
+    let placement = pose * tree.placement(next).map_err(|e| e.in_file(file))?;
     match next.joint_type {
-        urdf_rs::JointType::Fixed => walk(tree, file, &next.child.link, placement, chain),
+        _ if !tree.is_moving(next) => walk(tree, file, &next.child.link, placement, chain),
         urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
             chain
                 .joints
@@ -211,7 +276,7 @@ fn walk(
                 com: Vector3::zeros(),
                 inertia_com: Matrix3::zeros(),
             });
-            chain.flange = None;
+            chain.body_links.push(next.child.link.clone());
             walk(tree, file, &next.child.link, Placement::IDENTITY, chain)
         }
         ref other => Err(unsupported(
@@ -224,19 +289,49 @@ fn walk(
     }
 }
 
-/// The end of the first chain of fixed joints below `link`.
-fn deepest_leaf(tree: &Tree, link: &str, pose: Placement) -> Placement {
-    match tree.children.get(link).and_then(|js| js.first()) {
-        Some(j) => match joint_placement(j) {
-            Ok(p) => deepest_leaf(tree, &j.child.link, pose * p),
-            Err(_) => pose,
-        },
-        None => pose,
+/// The tip's pose in the last body: the named link (which must be on the last body), or
+/// the body's own frame (the child link of the last moving joint).
+fn tip_pose(
+    chain: &Chain,
+    tip: Option<&str>,
+    file: &Path,
+) -> Result<(String, Placement), ConfigError> {
+    let last = chain.joints.len() - 1;
+    let Some(name) = tip else {
+        return Ok((chain.body_links[last].clone(), Placement::IDENTITY));
+    };
+    match chain.link_poses.get(name) {
+        Some((body, pose)) if *body == last => Ok((name.to_string(), *pose)),
+        found => {
+            let mut on_last: Vec<&str> = chain
+                .link_poses
+                .iter()
+                .filter(|(_, (b, _))| *b == last)
+                .map(|(n, _)| n.as_str())
+                .collect();
+            on_last.sort_unstable();
+            let why = if found.is_some() {
+                "is not moved by the last joint"
+            } else {
+                "is not a link of the moving chain"
+            };
+            Err(unsupported(
+                file,
+                format!(
+                    "tip '{name}' {why}; the tip is a link on the last body: one of {on_last:?}"
+                ),
+            ))
+        }
     }
 }
 
-/// Parses URDF text into a validated description.
-pub(super) fn parse(text: &str, file: &Path) -> Result<RobotDescription, ConfigError> {
+/// Parses URDF text into a validated description, with `options`' locked joints, gravity and
+/// tip.
+pub(super) fn parse(
+    text: &str,
+    file: &Path,
+    options: &LoadOptions,
+) -> Result<RobotDescription, ConfigError> {
     let robot = urdf_rs::read_from_string(text).map_err(|e| ConfigError::Parse {
         file: file.to_path_buf(),
         message: format!("invalid URDF: {e}"),
@@ -269,10 +364,17 @@ pub(super) fn parse(text: &str, file: &Path) -> Result<RobotDescription, ConfigE
             ))
         }
     };
+    let locked: HashMap<&str, f64> = options
+        .lock_joints
+        .iter()
+        .map(|l| (l.name.as_str(), l.position))
+        .collect();
+    check_joint_kinds(&robot, &locked, file)?;
     let tree = Tree {
         robot: &robot,
         links,
         children,
+        locked,
     };
     let mut chain = Chain::default();
     walk(&tree, file, root, Placement::IDENTITY, &mut chain)?;
@@ -290,12 +392,16 @@ pub(super) fn parse(text: &str, file: &Path) -> Result<RobotDescription, ConfigE
         }
     }
     let n = chain.joints.len();
+    let (tip_link, flange) = tip_pose(&chain, options.tip.as_deref(), file)?;
+    let gravity = options.gravity.unwrap_or(URDF_DEFAULT_GRAVITY);
+    validate::gravity("gravity", &gravity).map_err(|e| e.in_file(file))?;
     Ok(RobotDescription {
         name: tree.robot.name.clone(),
         joints: chain.joints,
         links: chain.links,
         link_frames: vec![Placement::IDENTITY; n],
-        flange: chain.flange.unwrap_or(Placement::IDENTITY),
-        gravity: Vector3::from(URDF_GRAVITY),
+        flange,
+        gravity: Vector3::from(gravity),
+        tip_link: Some(tip_link),
     })
 }

@@ -156,6 +156,47 @@ fn trajectory<const N: usize>(t: &TrajectoryConfig) -> Result<Trajectory<N>, Fie
     }
 }
 
+/// The reference must stay within the plant's joint limits: `offset ± |A|` for a sinusoid,
+/// every waypoint (quintic rest-to-rest segments do not overshoot them).
+fn check_within_limits<const N: usize>(
+    reference: &Trajectory<N>,
+    model: &RobotModel<N>,
+) -> Result<(), FieldError> {
+    let check = |field: &str, i: usize, low: f64, high: f64| {
+        let [lower, upper] = model.joints[i].position_limits;
+        if low < lower || high > upper {
+            return Err(FieldError::new(
+                format!("controller.trajectory.{field}"),
+                [low, high],
+                format!(
+                    "joint {} ('{}') would leave its limits [{lower}, {upper}] rad",
+                    i + 1,
+                    model.joints[i].name
+                ),
+            ));
+        }
+        Ok(())
+    };
+    match reference {
+        Trajectory::Sinusoid {
+            amplitude, offset, ..
+        } => {
+            for i in 0..N {
+                let reach = amplitude[i].abs();
+                check("amplitude", i, offset[i] - reach, offset[i] + reach)?;
+            }
+        }
+        Trajectory::Waypoints { positions, .. } => {
+            for (k, p) in positions.iter().enumerate() {
+                for i in 0..N {
+                    check(&format!("positions[{k}]"), i, p[i], p[i])?;
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 fn build_controller<const N: usize>(
     cfg: &ControllerConfig,
     plant_model: &RobotModel<N>,
@@ -173,10 +214,12 @@ fn build_controller<const N: usize>(
                 omega_n,
             )?);
             let model = controller_model(plant_model, mismatch, *formulation)?;
+            let reference = trajectory(t)?;
+            check_within_limits(&reference, plant_model)?;
             (
                 BuiltinController::ComputedTorque(ComputedTorque::new(
                     gains,
-                    trajectory(t)?,
+                    reference,
                     model.clone(),
                 )),
                 model,
@@ -205,8 +248,10 @@ fn build_controller<const N: usize>(
                 )?),
             };
             let model = controller_model(plant_model, mismatch, *formulation)?;
+            let reference = trajectory(t)?;
+            check_within_limits(&reference, plant_model)?;
             (
-                BuiltinController::PdGravity(PdGravity::new(gains, trajectory(t)?, model.clone())),
+                BuiltinController::PdGravity(PdGravity::new(gains, reference, model.clone())),
                 model,
                 *delay_samples,
                 false,
@@ -237,19 +282,60 @@ fn build_controller<const N: usize>(
     Ok((Delayed::new(controller, delay as usize, model), continuous))
 }
 
-/// Builds the run of `scenario` on `model` (already loaded from the scenario's robot file).
-pub fn build<const N: usize>(
-    scenario: &Scenario,
-    mut model: RobotModel<N>,
-) -> Result<SimSetup<N>, FieldError> {
-    if let Some(armature) = &scenario.plant_model.armature {
-        let values = config::non_negative_joint_array("plant_model.armature", armature, N)?;
+/// The scenario's `[plant_model]` changes: armature, friction (replaced, then scaled) and
+/// drive limits. Each is validated as it is applied (the error names the field).
+fn apply_plant_model<const N: usize>(
+    overrides: &super::PlantModelOverrides,
+    model: &mut RobotModel<N>,
+) -> Result<(), FieldError> {
+    let per_joint = |field: &str, values: &Option<Vec<f64>>, positive: bool| {
+        values
+            .as_ref()
+            .map(|v| {
+                if positive {
+                    config::positive_joint_array(field, v, N)
+                } else {
+                    config::non_negative_joint_array(field, v, N)
+                }
+            })
+            .transpose()
+    };
+    if let Some(values) = per_joint("plant_model.armature", &overrides.armature, false)? {
         for (joint, a) in model.joints.iter_mut().zip(values) {
             joint.armature = a;
         }
     }
-    if let Some(scale) = &scenario.plant_model.friction_scale {
-        let values = config::non_negative_joint_array("plant_model.friction_scale", scale, N)?;
+    if let Some(f) = &overrides.friction {
+        let field = |name: &str| format!("plant_model.friction.{name}");
+        let breakaway =
+            config::non_negative_joint_array(&field("breakaway_torque"), &f.breakaway_torque, N)?;
+        let coulomb =
+            config::non_negative_joint_array(&field("coulomb_torque"), &f.coulomb_torque, N)?;
+        let viscous = config::non_negative_joint_array(
+            &field("viscous_coefficient"),
+            &f.viscous_coefficient,
+            N,
+        )?;
+        let velocity =
+            config::positive_joint_array(&field("breakaway_velocity"), &f.breakaway_velocity, N)?;
+        for (i, joint) in model.joints.iter_mut().enumerate() {
+            joint.friction = crate::model::FrictionParams {
+                breakaway_torque: breakaway[i],
+                coulomb_torque: coulomb[i],
+                viscous_coefficient: viscous[i],
+                breakaway_velocity: velocity[i],
+            };
+            config::validate::friction(
+                &format!("plant_model.friction (joint {})", i + 1),
+                &joint.friction,
+            )?;
+        }
+    }
+    if let Some(values) = per_joint(
+        "plant_model.friction_scale",
+        &overrides.friction_scale,
+        false,
+    )? {
         for (joint, k) in model.joints.iter_mut().zip(values) {
             let f = &mut joint.friction;
             f.breakaway_torque *= k;
@@ -257,6 +343,29 @@ pub fn build<const N: usize>(
             f.viscous_coefficient *= k;
         }
     }
+    if let Some(values) = per_joint("plant_model.effort_limit", &overrides.effort_limit, true)? {
+        for (joint, e) in model.joints.iter_mut().zip(values) {
+            joint.effort_limit = e;
+        }
+    }
+    if let Some(values) = per_joint(
+        "plant_model.velocity_limit",
+        &overrides.velocity_limit,
+        true,
+    )? {
+        for (joint, v) in model.joints.iter_mut().zip(values) {
+            joint.velocity_limit = v;
+        }
+    }
+    Ok(())
+}
+
+/// Builds the run of `scenario` on `model` (already loaded from the scenario's robot file).
+pub fn build<const N: usize>(
+    scenario: &Scenario,
+    mut model: RobotModel<N>,
+) -> Result<SimSetup<N>, FieldError> {
+    apply_plant_model(&scenario.plant_model, &mut model)?;
     let q0 = match &scenario.initial.q {
         Some(q) => vector::<N>("initial.q", q)?,
         None => JointVector::<N>::zeros(),

@@ -15,8 +15,8 @@ use crate::config::ConfigError;
 pub use build::{build, build_for, load, LoopSettings, PlantSide, SimSetup};
 pub use hil_settings::{HilConfig, HilMode, MissPolicy};
 pub use schema::{
-    ControllerConfig, InitialState, Mismatch, PlantModelOverrides, Scenario, TrajectoryConfig,
-    MAX_DELAY_SAMPLES,
+    ControllerConfig, FrictionOverrides, InitialState, Mismatch, PlantModelOverrides, Scenario,
+    TrajectoryConfig, MAX_DELAY_SAMPLES,
 };
 
 /// The default scenario (configs/scenarios/ctc_friction.toml, the paper's Fig. 10), built in.

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use super::HilConfig;
-use crate::config::{self, ConfigError};
+use crate::config::{self, ConfigError, LoadOptions, LockedJoint};
 use crate::control::Formulation;
 use crate::plant::PlantOptions;
 
@@ -20,6 +20,17 @@ pub struct Scenario {
     /// Robot description, relative to the scenario file; the built-in IRB 120 when absent.
     #[serde(default)]
     pub robot: Option<PathBuf>,
+    /// URDF joints held fixed: `[{ name = "...", position = 0.0 }]` (position: rad or m,
+    /// default 0).
+    #[serde(default)]
+    pub lock_joints: Vec<LockedJoint>,
+    /// Gravity in the robot's root frame, m/s² (default: the robot file's; 9.81 down for a
+    /// URDF).
+    #[serde(default)]
+    pub gravity: Option<[f64; 3]>,
+    /// The URDF link reported as the tip (default: the child of the last moving joint).
+    #[serde(default)]
+    pub tip: Option<String>,
     /// Simulated time, s.
     pub duration_s: f64,
     /// Control period, s.
@@ -62,6 +73,27 @@ pub struct PlantModelOverrides {
     pub armature: Option<Vec<f64>>,
     /// Per-joint factor on the friction torques and viscous coefficient of eq. 21.
     pub friction_scale: Option<Vec<f64>>,
+    /// Eq. 21's parameters per joint, replacing the robot file's (a URDF's `<dynamics>`
+    /// gives only Coulomb and viscous friction, often zero).
+    pub friction: Option<FrictionOverrides>,
+    /// Drive torque limit per joint, N m (replacing a URDF's `<limit effort>`).
+    pub effort_limit: Option<Vec<f64>>,
+    /// Drive speed limit per joint, rad/s (replacing a URDF's `<limit velocity>`).
+    pub velocity_limit: Option<Vec<f64>>,
+}
+
+/// Eq. 21 per joint (`[plant_model.friction]`); each array has one value per joint.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionOverrides {
+    /// Breakaway (static) torque, N m.
+    pub breakaway_torque: Vec<f64>,
+    /// Coulomb torque, N m.
+    pub coulomb_torque: Vec<f64>,
+    /// Viscous coefficient, N m s/rad.
+    pub viscous_coefficient: Vec<f64>,
+    /// Breakaway velocity, rad/s.
+    pub breakaway_velocity: Vec<f64>,
 }
 
 /// How the controller's model differs from the plant's: per-link factors on mass, centroid
@@ -338,11 +370,26 @@ impl Scenario {
         Ok(scenario)
     }
 
-    /// The robot description: the file the scenario names, or the built-in IRB 120.
+    /// How the robot file is read: the scenario's locked joints, gravity and tip.
+    pub fn load_options(&self) -> LoadOptions {
+        LoadOptions {
+            lock_joints: self.lock_joints.clone(),
+            gravity: self.gravity,
+            tip: self.tip.clone(),
+        }
+    }
+
+    /// The robot description: the file the scenario names, or the built-in IRB 120 (read
+    /// with [`Scenario::load_options`]).
     pub fn load_robot(&self) -> Result<config::RobotDescription, ConfigError> {
+        let options = self.load_options();
         match &self.robot {
-            Some(path) => config::load_description(path),
-            None => Ok(config::irb120_description()),
+            Some(path) => config::load_description_with(path, &options),
+            None => config::parse_description_with(
+                config::IRB120_TOML,
+                std::path::Path::new("configs/irb120.toml"),
+                &options,
+            ),
         }
     }
 }

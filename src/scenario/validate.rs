@@ -8,6 +8,12 @@ impl Scenario {
     pub fn validate(&self) -> Result<(), FieldError> {
         use validate::physical::{MAX_PERIODS, MAX_PERIOD_S, MIN_PERIOD_S};
         validate::file_name("name", &self.name)?;
+        if let Some(g) = &self.gravity {
+            validate::gravity("gravity", g)?;
+        }
+        for (i, lock) in self.lock_joints.iter().enumerate() {
+            validate::finite(&format!("lock_joints[{i}].position"), lock.position)?;
+        }
         validate::positive("duration_s", self.duration_s)?;
         validate::within("period_s", self.period_s, MIN_PERIOD_S, MAX_PERIOD_S, "s")?;
         validate::within(

@@ -25,10 +25,23 @@ pub fn irb120() -> RobotModel<6> {
     config::load_model::<6>(&config::irb120_config_path()).expect("configs/irb120.toml loads")
 }
 
-/// The same robot from the reference URDF.
+/// `configs/robots/`: the URDFs shipped with armhil (UR5, Panda, xArm 7).
+pub fn robots_dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("configs/robots")
+}
+
+/// The same robot from the reference URDF, read as the paper's: gravity 9.807 m/s² and the
+/// D-H flange link as the tip.
 pub fn irb120_urdf() -> RobotModel<6> {
-    config::load_model::<6>(&reference_dir().join("irb120_paper.urdf"))
+    let options = config::LoadOptions {
+        gravity: Some([0.0, 0.0, -9.807]),
+        tip: Some("dh_frame_6".into()),
+        ..Default::default()
+    };
+    config::load_description_with(&reference_dir().join("irb120_paper.urdf"), &options)
         .expect("reference URDF loads")
+        .into_model::<6>()
+        .expect("six joints")
 }
 
 /// Uniform random joint vector in [-scale, scale).
