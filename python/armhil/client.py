@@ -9,6 +9,12 @@ import iceoryx2 as iox
 from . import wire
 
 
+def _variant(error):
+    """The enum variant of an iceoryx2 error: the Python binding raises one exception class per
+    Rust error enum, with the variant (``Debug`` form) as its only argument."""
+    return error.args[0] if error.args else None
+
+
 class ArmhilError(RuntimeError):
     """Setting up or using the wire failed; the message says what and where."""
 
@@ -54,9 +60,11 @@ class Client:
         torque_ready = self._event(names["torque_ready"])
         try:
             self._torque_publisher = torque.publisher_builder().create()
-        except Exception as e:
-            if "ExceedsMaxSupportedPublishers" in repr(e):
+        except iox.PublisherCreateError as e:
+            if _variant(e) == "ExceedsMaxSupportedPublishers":
                 raise ArmhilError(f"another controller is already connected on prefix {prefix!r}") from e
+            raise ArmhilError(f"cannot create the torque publisher on {names['torque']}: {e!r}") from e
+        except Exception as e:  # iceoryx2 raises its own exception types
             raise ArmhilError(f"cannot create the torque publisher on {names['torque']}: {e!r}") from e
         self._torque_notifier = (
             torque_ready.notifier_builder().default_event_id(iox.EventId.new(wire.EVENT_SAMPLE_READY)).create()
@@ -80,13 +88,15 @@ class Client:
                 .max_nodes(wire.MAX_NODES)
                 .open_or_create()
             )
-        except Exception as e:
-            if "IncompatibleTypes" in repr(e):
+        except iox.PublishSubscribeOpenOrCreateError as e:
+            if _variant(e) == "PublishSubscribeOpenError(IncompatibleTypes)":
                 raise ArmhilError(
                     f"service {name} exists with an incompatible payload (expected {payload.type_name()}, "
                     f"{ctypes.sizeof(payload)} bytes): is a peer of another armhil wire version using this "
                     f"prefix? ({e!r})"
                 ) from e
+            raise ArmhilError(f"cannot open or create service {name}: {e!r}") from e
+        except Exception as e:  # iceoryx2 raises its own exception types
             raise ArmhilError(f"cannot open or create service {name}: {e!r}") from e
 
     def _event(self, name):
