@@ -95,6 +95,30 @@ fn open_loop_csv_has_the_reference_open_loop_columns() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// Simulates `path` for its robot's `N` joints and checks that nothing bad was counted.
+fn assert_runs_clean<const N: usize>(path: &Path) {
+    let scenario = armhil::scenario::Scenario::load(path).unwrap_or_else(|e| panic!("{e}"));
+    let robot = scenario.load_robot().unwrap_or_else(|e| panic!("{e}"));
+    let mut setup =
+        armhil::scenario::build_for::<N>(&scenario, robot, path).unwrap_or_else(|e| panic!("{e}"));
+    let record = armhil::sim::simulate(
+        &mut setup.plant,
+        &mut setup.controller,
+        &setup.settings,
+        &mut |_| {},
+    );
+    assert!(
+        record.faults.is_clean(),
+        "{}: {:?}",
+        path.display(),
+        record.faults
+    );
+    assert!(record
+        .rows
+        .iter()
+        .all(|r| r.q.iter().all(|x| x.is_finite())));
+}
+
 #[test]
 fn every_shipped_scenario_runs_clean() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/scenarios");
@@ -102,27 +126,19 @@ fn every_shipped_scenario_runs_clean() {
     for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();
         if path.extension().is_some_and(|e| e == "toml") {
-            let mut setup = armhil::scenario::load::<6>(&path).unwrap_or_else(|e| panic!("{e}"));
-            let record = armhil::sim::simulate(
-                &mut setup.plant,
-                &mut setup.controller,
-                &setup.settings,
-                &mut |_| {},
-            );
-            assert!(
-                record.faults.is_clean(),
-                "{}: {:?}",
-                path.display(),
-                record.faults
-            );
-            assert!(record
-                .rows
-                .iter()
-                .all(|r| r.q.iter().all(|x| x.is_finite())));
+            let scenario = armhil::scenario::Scenario::load(&path).unwrap();
+            match scenario.load_robot().unwrap().dof() {
+                6 => assert_runs_clean::<6>(&path),
+                7 => assert_runs_clean::<7>(&path),
+                n => panic!(
+                    "{}: a {n}-joint scenario is not covered here",
+                    path.display()
+                ),
+            }
             count += 1;
         }
     }
-    assert!(count >= 6);
+    assert!(count >= 8);
 }
 
 fn bad_scenario(tag: &str, text: &str) -> (i32, String, PathBuf) {
