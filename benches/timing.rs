@@ -27,7 +27,7 @@ mod domain;
 
 use armhil::timing::{self, monotonic_ns, LatencyHistogram, RtOptions, TickWait};
 use armhil::transport::{ControllerEndpoint, PlantEndpoint};
-use armhil::wire::{plant_flags, StateSample, TorqueSample, ABI_VERSION};
+use armhil::wire::{plant_flags, StateSample, TorqueSample};
 
 const STATE_BYTES: usize = 128;
 const TORQUE_BYTES: usize = 80;
@@ -107,29 +107,13 @@ struct Iox2Pong(ControllerEndpoint, bool, Option<u64>);
 
 impl Side for Iox2Ping {
     fn ping(&mut self, seq: u64) {
-        let s = StateSample {
-            abi_version: ABI_VERSION,
-            flags: plant_flags::RUNNING,
-            seq,
-            sim_time_s: 0.0,
-            publish_time_ns: 0,
-            q: [0.0; 6],
-            qd: [0.0; 6],
-        };
+        let s = StateSample::new(seq, 0.0, &[0.0; 6], &[0.0; 6], plant_flags::RUNNING);
         let published = self.0.publish_state(s).unwrap();
         let w = self.0.wait_torque(seq, published + 1_000_000_000, self.1);
         assert!(w.sample.is_some(), "no answer in 1 s");
     }
     fn stop(&mut self) {
-        let s = StateSample {
-            abi_version: ABI_VERSION,
-            flags: plant_flags::STOPPING,
-            seq: u64::MAX,
-            sim_time_s: 0.0,
-            publish_time_ns: 0,
-            q: [0.0; 6],
-            qd: [0.0; 6],
-        };
+        let s = StateSample::new(u64::MAX, 0.0, &[0.0; 6], &[0.0; 6], plant_flags::STOPPING);
         let _ = self.0.publish_state(s);
     }
     fn pong(&mut self) -> bool {
@@ -153,7 +137,7 @@ impl Side for Iox2Pong {
             return false;
         }
         self.2 = Some(s.seq);
-        let t = TorqueSample::answer(s.seq, [0.0; 6], 0);
+        let t = TorqueSample::answer(s.seq, &[0.0; 6], 0);
         self.0.publish_torque(t).unwrap();
         true
     }
@@ -308,7 +292,7 @@ fn pong_main(transport: Transport, dir: &Path, cpu: usize) {
         Transport::Iceoryx2Events | Transport::Iceoryx2BusyPoll => {
             let prefix = dir.file_name().unwrap().to_string_lossy().replace('.', "_");
             Box::new(Iox2Pong(
-                ControllerEndpoint::open(DOMAIN, &prefix, 0).unwrap(),
+                ControllerEndpoint::open(DOMAIN, &prefix, 0, Some(6)).unwrap(),
                 transport.spins(),
                 None,
             ))
@@ -367,7 +351,7 @@ fn transport_row(
     let (mut side, child): (Box<dyn Side>, Child) = match transport {
         Transport::Iceoryx2Events | Transport::Iceoryx2BusyPoll => {
             let prefix = dir.file_name().unwrap().to_string_lossy().replace('.', "_");
-            let ping = PlantEndpoint::open(DOMAIN, &prefix, 0).unwrap();
+            let ping = PlantEndpoint::open(DOMAIN, &prefix, 0, 6).unwrap();
             let child = spawn_pong(transport, &dir, pong_cpu);
             let mut side = Iox2Ping(ping, transport.spins());
             // Wait until the subscriber is there: answers come back.

@@ -130,7 +130,7 @@ fn run_eval(
         }
     }, else return bad_input(ConfigError::Unsupported {
         file: model_path.to_path_buf(),
-        what: format!("{dof} joints (armhil handles 1 to 8)"),
+        what: format!("{dof} joints (armhil handles 1 to {})", armhil::dispatch::MAX_DOF),
     }));
     match serde_json::to_string(&results) {
         Ok(json) => {

@@ -25,7 +25,16 @@ struct Cli {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     armhil::timing::install_stop_handler();
-    let (scenario, mut setup) = match cli.hil.load_setup("armhil-controller") {
+    let loaded = match cli.hil.load_or_exit("armhil-controller") {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    armhil::with_dof!(loaded.robot.dof(), N => run::<N>(&cli, loaded), else ExitCode::from(exit::BAD_INPUT))
+}
+
+/// The controller of an `N`-joint arm.
+fn run<const N: usize>(cli: &Cli, loaded: hil_args::Loaded) -> ExitCode {
+    let (scenario, mut setup) = match loaded.build::<N>("armhil-controller") {
         Ok(x) => x,
         Err(code) => return code,
     };

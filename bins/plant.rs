@@ -36,7 +36,16 @@ struct Cli {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     armhil::timing::install_stop_handler();
-    let (scenario, setup) = match cli.hil.load_setup("armhil-plant") {
+    let loaded = match cli.hil.load_or_exit("armhil-plant") {
+        Ok(x) => x,
+        Err(code) => return code,
+    };
+    armhil::with_dof!(loaded.robot.dof(), N => run::<N>(&cli, loaded), else ExitCode::from(exit::BAD_INPUT))
+}
+
+/// The plant of an `N`-joint arm.
+fn run<const N: usize>(cli: &Cli, loaded: hil_args::Loaded) -> ExitCode {
+    let (scenario, setup) = match loaded.build::<N>("armhil-plant") {
         Ok(x) => x,
         Err(code) => return code,
     };

@@ -30,7 +30,7 @@ pub fn run(scenario_path: Option<&Path>, out: Option<&Path>, plots: bool) -> Exi
     armhil::with_dof!(dof, N => run_for::<N>(&scenario, robot, &origin, (out, &out_parent), plots),
     else super::bad_input(ConfigError::Unsupported {
         file: origin.clone(),
-        what: format!("{dof} joints (armhil handles 1 to 8)"),
+        what: format!("{dof} joints (armhil handles 1 to {})", armhil::dispatch::MAX_DOF),
     }))
 }
 

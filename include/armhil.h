@@ -1,5 +1,5 @@
 /*
- * armhil.h -- the armhil wire (ABI v1) and the C API of libarmhil.so.
+ * armhil.h -- the armhil wire (ABI v2) and the C API of libarmhil.so.
  *
  * A controller connects to a running armhil-plant, waits for each state, answers with a
  * torque of the same seq, and stops when a state carries ARMHIL_FLAG_STOPPING. The layouts
@@ -20,12 +20,14 @@
 extern "C" {
 #endif
 
-#define ARMHIL_ABI_VERSION 1u
-#define ARMHIL_JOINTS 6
+#define ARMHIL_ABI_VERSION 2u
+/* The arrays' size: a sample carries 1 to ARMHIL_MAX_JOINTS joints; `joints` says how many
+ * count (the plant's arm, fixed for the run). */
+#define ARMHIL_MAX_JOINTS 16
 
 /* iceoryx2 type names of the two samples (the version is part of the name). */
-#define ARMHIL_STATE_TYPE_NAME "armhil.StateSample.v1"
-#define ARMHIL_TORQUE_TYPE_NAME "armhil.TorqueSample.v1"
+#define ARMHIL_STATE_TYPE_NAME "armhil.StateSample.v2"
+#define ARMHIL_TORQUE_TYPE_NAME "armhil.TorqueSample.v2"
 
 /* Plant status bits in armhil_state.flags. */
 #define ARMHIL_FLAG_RUNNING 1u   /* stepping */
@@ -46,25 +48,29 @@ extern "C" {
 #define ARMHIL_E_PLANT_GONE (-7)       /* the plant's process died or left */
 #define ARMHIL_E_INTERNAL (-99)
 
-/* armhil.StateSample.v1: 128 bytes, published by the plant at the start of period seq. */
+/* armhil.StateSample.v2: 296 bytes, published by the plant at the start of period seq. */
 typedef struct armhil_state {
-    uint32_t abi_version;     /* ARMHIL_ABI_VERSION */
-    uint32_t flags;           /* ARMHIL_FLAG_* */
-    uint64_t seq;             /* period index k, from 0 */
-    double sim_time_s;        /* k * period, s */
-    uint64_t publish_time_ns; /* CLOCK_MONOTONIC at publication */
-    double q[ARMHIL_JOINTS];  /* measured joint positions, rad */
-    double qd[ARMHIL_JOINTS]; /* measured joint velocities, rad/s */
+    uint32_t abi_version;         /* ARMHIL_ABI_VERSION                          offset 0 */
+    uint32_t flags;               /* ARMHIL_FLAG_*                                      4 */
+    uint64_t seq;                 /* period index k, from 0                             8 */
+    double sim_time_s;            /* k * period, s                                     16 */
+    uint64_t publish_time_ns;     /* CLOCK_MONOTONIC at publication                    24 */
+    uint32_t joints;              /* joints of the plant's arm, 1..ARMHIL_MAX_JOINTS   32 */
+    uint32_t reserved;            /* 0                                                 36 */
+    double q[ARMHIL_MAX_JOINTS];  /* measured joint positions, rad (first `joints`)    40 */
+    double qd[ARMHIL_MAX_JOINTS]; /* measured joint velocities, rad/s                 168 */
 } armhil_state;
 
-/* armhil.TorqueSample.v1: 80 bytes (sent for you by armhil_send_torque). */
+/* armhil.TorqueSample.v2: 168 bytes (sent for you by armhil_send_torque). */
 typedef struct armhil_torque {
-    uint32_t abi_version;     /* ARMHIL_ABI_VERSION */
-    uint32_t flags;           /* 0 */
-    uint64_t seq;             /* seq of the state answered */
-    uint64_t publish_time_ns; /* CLOCK_MONOTONIC at publication */
-    uint64_t compute_time_ns; /* your compute time, reported by the plant */
-    double tau[ARMHIL_JOINTS];/* N m, held over [t_k, t_k + period) */
+    uint32_t abi_version;         /* ARMHIL_ABI_VERSION                          offset 0 */
+    uint32_t flags;               /* the run token (set by the library)                 4 */
+    uint64_t seq;                 /* seq of the state answered                          8 */
+    uint64_t publish_time_ns;     /* CLOCK_MONOTONIC at publication                    16 */
+    uint64_t compute_time_ns;     /* your compute time, reported by the plant          24 */
+    uint32_t joints;              /* the state's `joints`, or the torque is not applied 32 */
+    uint32_t reserved;            /* 0                                                 36 */
+    double tau[ARMHIL_MAX_JOINTS];/* N m, held over [t_k, t_k + period)                40 */
 } armhil_torque;
 
 typedef struct ArmhilClient armhil_client;
@@ -84,7 +90,8 @@ int armhil_connect(const char *domain, const char *prefix, armhil_client **out);
  *   ARMHIL_E_PLANT_GONE  a plant published on this prefix and its process is gone: exit.
  * (The liveness check runs after 100 ms of silence, not every period.) */
 int armhil_wait_state(armhil_client *client, uint64_t timeout_us, armhil_state *out);
-/* Answer state `seq` with tau[ARMHIL_JOINTS]. Realtime plants wait 500 us by default. */
+/* Answer state `seq` with tau[joints] (`joints` of the last state returned). Realtime
+ * plants wait 500 us by default. */
 int armhil_send_torque(armhil_client *client, uint64_t seq, const double *tau, uint64_t compute_time_ns);
 /* 1 if the plant's process is alive, 0 if it died or left (slow: not every period). */
 int armhil_plant_alive(const armhil_client *client);
@@ -92,6 +99,9 @@ void armhil_disconnect(armhil_client *client);
 
 /* The robot model, for model-based controllers: NULL path = the built-in IRB 120. */
 int armhil_model_load(const char *path, armhil_model **out);
+/* The model's joint count: every array below has that many doubles (check it against the
+ * state's `joints`). */
+int armhil_model_dof(const armhil_model *model);
 /* tau = M(q) qdd + C(q, qd) qd + g(q), N m. */
 int armhil_model_inverse_dynamics(armhil_model *model, const double *q, const double *qd, const double *qdd, double *tau);
 int armhil_model_gravity(armhil_model *model, const double *q, double *tau);

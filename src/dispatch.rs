@@ -1,7 +1,7 @@
 //! From a joint count known at run time (a loaded robot file) to code generic over a const
 //! joint count `N` (fixed-size vectors and matrices, no heap in the loops).
 
-/// Calls `$body` with the const `$n` bound to the run-time joint count `$dof` (1 to 8 joints),
+/// Calls `$body` with the const `$n` bound to the run-time joint count `$dof` (1 to 16 joints, [`crate::wire::MAX_JOINTS`]),
 /// or evaluates `$fallback` for any other count:
 /// `with_dof!(robot.dof(), N => run::<N>(robot), else Err(too_many))`.
 #[macro_export]
@@ -40,7 +40,42 @@ macro_rules! with_dof {
                 const $n: usize = 8;
                 $body
             }
+            9 => {
+                const $n: usize = 9;
+                $body
+            }
+            10 => {
+                const $n: usize = 10;
+                $body
+            }
+            11 => {
+                const $n: usize = 11;
+                $body
+            }
+            12 => {
+                const $n: usize = 12;
+                $body
+            }
+            13 => {
+                const $n: usize = 13;
+                $body
+            }
+            14 => {
+                const $n: usize = 14;
+                $body
+            }
+            15 => {
+                const $n: usize = 15;
+                $body
+            }
+            16 => {
+                const $n: usize = 16;
+                $body
+            }
             _ => $fallback,
         }
     };
 }
+
+/// The joint counts [`with_dof!`] handles: 1 to this.
+pub const MAX_DOF: usize = 16;

@@ -13,7 +13,7 @@ use crate::control::{Formulation, MathematicalModel};
 use crate::dynamics::JointVector;
 use crate::timing::monotonic_ns;
 use crate::transport::{ControllerEndpoint, PeerState, TransportSetupError};
-use crate::wire::{self, StateSample, TorqueSample, ABI_VERSION, JOINTS};
+use crate::wire::{self, StateSample, TorqueSample, ABI_VERSION};
 
 pub const ARMHIL_OK: c_int = 0;
 pub const ARMHIL_TIMEOUT: c_int = 1;
@@ -64,6 +64,8 @@ pub struct ArmhilClient {
     last_state_ns: u64,
     /// CLOCK_MONOTONIC of the last liveness check, ns.
     last_check_ns: u64,
+    /// The joints of the last state returned (0: none yet).
+    joints: usize,
 }
 
 /// Silence after which `armhil_wait_state` asks whether a plant it has seen is still alive
@@ -155,7 +157,7 @@ pub unsafe extern "C" fn armhil_connect(
             (Ok(d), Ok(p)) => (d, p),
             (Err(c), _) | (_, Err(c)) => return c,
         };
-        match ControllerEndpoint::open(&domain, &prefix, 0) {
+        match ControllerEndpoint::open(&domain, &prefix, 0, None) {
             Ok(endpoint) => {
                 let now = monotonic_ns();
                 let client = Box::new(ArmhilClient {
@@ -165,6 +167,7 @@ pub unsafe extern "C" fn armhil_connect(
                     prefix,
                     last_state_ns: now,
                     last_check_ns: now,
+                    joints: 0,
                 });
                 // SAFETY: `out` is valid per the contract.
                 unsafe { *out = Box::into_raw(client) };
@@ -209,10 +212,11 @@ pub unsafe extern "C" fn armhil_wait_state(
                 .endpoint
                 .wait_state(client.last_seq, monotonic_ns() + timeout_us * 1000, false);
         match wait.sample {
-            Some((s, _)) => match s.check_abi("this library") {
+            Some((s, _)) => match s.check("this library", None) {
                 Err(mismatch) => fail(ARMHIL_E_INCOMPATIBLE, mismatch.to_string()),
                 Ok(()) => {
                     client.last_seq = Some(s.seq);
+                    client.joints = s.joint_count();
                     client.last_state_ns = monotonic_ns();
                     // SAFETY: valid per the contract.
                     unsafe { *out = s };
@@ -231,10 +235,11 @@ pub unsafe extern "C" fn armhil_wait_state(
     })
 }
 
-/// Sends the torque answering state `seq` (N m, `ARMHIL_JOINTS` values).
+/// Sends the torque answering state `seq` (N m): one value per joint of the plant's arm
+/// (`joints` of the last state `armhil_wait_state` returned).
 ///
 /// # Safety
-/// `client` comes from `armhil_connect`; `tau` points to 6 doubles.
+/// `client` comes from `armhil_connect`; `tau` points to that many doubles.
 #[no_mangle]
 pub unsafe extern "C" fn armhil_send_torque(
     client: *mut ArmhilClient,
@@ -247,10 +252,16 @@ pub unsafe extern "C" fn armhil_send_torque(
             return fail(ARMHIL_E_INVALID_ARGUMENT, "client and tau must not be NULL");
         }
         // SAFETY: valid per the contract.
-        let (client, tau) = unsafe { (&mut *client, std::slice::from_raw_parts(tau, JOINTS)) };
-        let mut torques = [0.0; JOINTS];
-        torques.copy_from_slice(tau);
-        let sample = TorqueSample::answer(seq, torques, compute_time_ns);
+        let client = unsafe { &mut *client };
+        if client.joints == 0 {
+            return fail(
+                ARMHIL_E_INVALID_ARGUMENT,
+                "no state received yet: the joint count comes with the first state",
+            );
+        }
+        // SAFETY: `tau` holds one double per joint of the last state.
+        let tau = unsafe { doubles(tau, client.joints) };
+        let sample = TorqueSample::answer(seq, tau, compute_time_ns);
         match client.endpoint.publish_torque(sample) {
             Ok(()) => ARMHIL_OK,
             Err(e) => fail(ARMHIL_E_SEND, e.to_string()),
@@ -287,11 +298,39 @@ pub unsafe extern "C" fn armhil_disconnect(client: *mut ArmhilClient) {
     }
 }
 
-/// A robot model with its workspace: the controller-side model every controller uses
-/// (recursive formulation).
-pub type ArmhilModel = MathematicalModel<JOINTS>;
+/// The controller-side model of any joint count, seen through slices: what the C API's
+/// model handle does with a [`MathematicalModel<N>`] (recursive formulation).
+pub trait SliceModel {
+    /// Joints, N.
+    fn dof(&self) -> usize;
+    /// `tau = M(q) qdd + C(q, qd) qd + g(q)` (RNEA), N m; every slice has `dof()` entries.
+    fn inverse_dynamics(&mut self, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]);
+    /// `tau = g(q)`, N m.
+    fn gravity(&mut self, q: &[f64], tau: &mut [f64]);
+}
 
-/// Loads a 6-joint robot description (.toml or .urdf); NULL loads the built-in IRB 120.
+impl<const N: usize> SliceModel for MathematicalModel<N> {
+    fn dof(&self) -> usize {
+        N
+    }
+
+    fn inverse_dynamics(&mut self, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) {
+        let v = |x: &[f64]| JointVector::<N>::from_column_slice(x);
+        let result = MathematicalModel::inverse_dynamics(self, &v(q), &v(qd), &v(qdd));
+        tau.copy_from_slice(result.as_slice());
+    }
+
+    fn gravity(&mut self, q: &[f64], tau: &mut [f64]) {
+        let result = MathematicalModel::gravity(self, &JointVector::<N>::from_column_slice(q));
+        tau.copy_from_slice(result.as_slice());
+    }
+}
+
+/// The C API's model handle: a [`MathematicalModel`] of the file's joint count.
+pub struct ArmhilModel(Box<dyn SliceModel>);
+
+/// Loads a robot description (.toml or .urdf, 1 to 16 joints); NULL loads the built-in
+/// IRB 120. `armhil_model_dof` tells its joint count.
 ///
 /// # Safety
 /// `path` is NULL or a C string; `out` is valid.
@@ -313,29 +352,57 @@ pub unsafe extern "C" fn armhil_model_load(
                 Err(c) => return c,
             }
         };
-        let model = match description.map_err(|e| e.to_string()).and_then(|d| {
-            d.into_model::<JOINTS>()
-                .map_err(|e| format!("{}: {}", e.field, e.reason))
-        }) {
-            Ok(m) => m,
-            Err(e) => return fail(ARMHIL_E_MODEL, e),
+        let description = match description {
+            Ok(d) => d,
+            Err(e) => return fail(ARMHIL_E_MODEL, e.to_string()),
         };
-        let model = MathematicalModel::new(model, Formulation::Recursive);
-        // SAFETY: `out` is valid per the contract.
-        unsafe { *out = Box::into_raw(Box::new(model)) };
-        ARMHIL_OK
+        let dof = description.dof();
+        let model: Result<Box<dyn SliceModel>, String> = crate::with_dof!(dof, N => {
+            description
+                .into_model::<N>()
+                .map(|m| Box::new(MathematicalModel::new(m, Formulation::Recursive)) as Box<dyn SliceModel>)
+                .map_err(|e| format!("{}: {}", e.field, e.reason))
+        }, else Err(format!("{dof} joints (the C API handles 1 to {})", crate::dispatch::MAX_DOF)));
+        match model {
+            Ok(m) => {
+                // SAFETY: `out` is valid per the contract.
+                unsafe { *out = Box::into_raw(Box::new(ArmhilModel(m))) };
+                ARMHIL_OK
+            }
+            Err(e) => fail(ARMHIL_E_MODEL, e),
+        }
     })
 }
 
-fn vector(p: *const f64) -> JointVector<JOINTS> {
-    // SAFETY: callers checked for NULL; the contract says 6 doubles.
-    JointVector::<JOINTS>::from_column_slice(unsafe { std::slice::from_raw_parts(p, JOINTS) })
+/// The model's joint count (the length of every array the model functions take), or a
+/// negative error code.
+///
+/// # Safety
+/// `model` comes from `armhil_model_load`.
+#[no_mangle]
+pub unsafe extern "C" fn armhil_model_dof(model: *const ArmhilModel) -> c_int {
+    guarded(|| {
+        if model.is_null() {
+            return fail(ARMHIL_E_INVALID_ARGUMENT, "model must not be NULL");
+        }
+        // SAFETY: valid per the contract.
+        unsafe { &*model }.0.dof() as c_int
+    })
+}
+
+/// `n` doubles at `p` (checked for NULL by the caller).
+///
+/// # Safety
+/// `p` points to `n` doubles.
+unsafe fn doubles<'a>(p: *const f64, n: usize) -> &'a [f64] {
+    // SAFETY: per the function's contract.
+    unsafe { std::slice::from_raw_parts(p, n) }
 }
 
 /// Inverse dynamics `tau = M(q) qdd + C(q, qd) qd + g(q)` (RNEA), N m.
 ///
 /// # Safety
-/// `model` comes from `armhil_model_load`; the arrays hold 6 doubles.
+/// `model` comes from `armhil_model_load`; the arrays hold `armhil_model_dof(model)` doubles.
 #[no_mangle]
 pub unsafe extern "C" fn armhil_model_inverse_dynamics(
     model: *mut ArmhilModel,
@@ -348,11 +415,17 @@ pub unsafe extern "C" fn armhil_model_inverse_dynamics(
         if model.is_null() || q.is_null() || qd.is_null() || qdd.is_null() || tau.is_null() {
             return fail(ARMHIL_E_INVALID_ARGUMENT, "NULL argument");
         }
-        // SAFETY: valid per the contract.
-        let m = unsafe { &mut *model };
-        let result = m.inverse_dynamics(&vector(q), &vector(qd), &vector(qdd));
-        // SAFETY: `tau` holds 6 doubles.
-        unsafe { std::slice::from_raw_parts_mut(tau, JOINTS) }.copy_from_slice(result.as_slice());
+        // SAFETY: valid per the contract; every array holds dof doubles.
+        unsafe {
+            let m = &mut (*model).0;
+            let n = m.dof();
+            m.inverse_dynamics(
+                doubles(q, n),
+                doubles(qd, n),
+                doubles(qdd, n),
+                std::slice::from_raw_parts_mut(tau, n),
+            );
+        }
         ARMHIL_OK
     })
 }
@@ -360,7 +433,7 @@ pub unsafe extern "C" fn armhil_model_inverse_dynamics(
 /// Gravity torque `g(q)`, N m.
 ///
 /// # Safety
-/// `model` comes from `armhil_model_load`; the arrays hold 6 doubles.
+/// `model` comes from `armhil_model_load`; the arrays hold `armhil_model_dof(model)` doubles.
 #[no_mangle]
 pub unsafe extern "C" fn armhil_model_gravity(
     model: *mut ArmhilModel,
@@ -371,11 +444,12 @@ pub unsafe extern "C" fn armhil_model_gravity(
         if model.is_null() || q.is_null() || tau.is_null() {
             return fail(ARMHIL_E_INVALID_ARGUMENT, "NULL argument");
         }
-        // SAFETY: valid per the contract.
-        let m = unsafe { &mut *model };
-        let result = m.gravity(&vector(q));
-        // SAFETY: `tau` holds 6 doubles.
-        unsafe { std::slice::from_raw_parts_mut(tau, JOINTS) }.copy_from_slice(result.as_slice());
+        // SAFETY: valid per the contract; both arrays hold dof doubles.
+        unsafe {
+            let m = &mut (*model).0;
+            let n = m.dof();
+            m.gravity(doubles(q, n), std::slice::from_raw_parts_mut(tau, n));
+        }
         ARMHIL_OK
     })
 }

@@ -61,14 +61,14 @@ impl HilArgs {
             .map_err(|e| self.name_the_option(e).in_file(&origin))?;
         self.check_names().map_err(|e| e.in_file(&origin))?;
         let robot = scenario.load_robot()?;
-        if robot.dof() != crate::wire::JOINTS {
+        if robot.dof() > crate::wire::MAX_JOINTS {
             return Err(ConfigError::Unsupported {
                 file: origin.clone(),
                 what: format!(
-                    "{} joints over the wire (ABI v{} carries {})",
+                    "{} joints over the wire (ABI v{} carries 1 to {})",
                     robot.dof(),
                     crate::wire::ABI_VERSION,
-                    crate::wire::JOINTS
+                    crate::wire::MAX_JOINTS
                 ),
             });
         }
@@ -142,20 +142,16 @@ impl HilArgs {
         Ok(())
     }
 
-    /// Loads the scenario and builds the plant and controller of a HIL binary; on bad input
-    /// prints `tool: error: ...` and gives the exit code to return.
-    pub fn load_setup(
-        &self,
-        tool: &str,
-    ) -> Result<(Scenario, crate::scenario::SimSetup<6>), std::process::ExitCode> {
-        let bad = |e: &dyn std::fmt::Display| {
-            crate::note!("{tool}: error: {e}");
-            std::process::ExitCode::from(exit::BAD_INPUT)
-        };
-        let (scenario, robot, origin) = self.load().map_err(|e| bad(&e))?;
-        let setup =
-            crate::scenario::build_for::<6>(&scenario, robot, &origin).map_err(|e| bad(&e))?;
-        Ok((scenario, setup))
+    /// [`HilArgs::load`] for a HIL binary: on bad input prints `tool: error: ...` and gives
+    /// the exit code to return.
+    pub fn load_or_exit(&self, tool: &str) -> Result<Loaded, std::process::ExitCode> {
+        self.load()
+            .map(|(scenario, robot, origin)| Loaded {
+                scenario,
+                robot,
+                origin,
+            })
+            .map_err(|e| bad_input(tool, &e))
     }
 
     /// The prefix: `--prefix`, or "default".
@@ -197,6 +193,32 @@ impl HilArgs {
         }
         args
     }
+}
+
+/// A scenario loaded with its overrides, and its robot.
+pub struct Loaded {
+    pub scenario: Scenario,
+    pub robot: RobotDescription,
+    /// The scenario file's name, for messages.
+    pub origin: PathBuf,
+}
+
+impl Loaded {
+    /// Builds the plant and controller for the robot's `N` joints (see
+    /// [`crate::with_dof!`]); on bad input prints `tool: error: ...` and gives the exit code.
+    pub fn build<const N: usize>(
+        self,
+        tool: &str,
+    ) -> Result<(Scenario, crate::scenario::SimSetup<N>), std::process::ExitCode> {
+        let setup = crate::scenario::build_for::<N>(&self.scenario, self.robot, &self.origin)
+            .map_err(|e| bad_input(tool, &e))?;
+        Ok((self.scenario, setup))
+    }
+}
+
+fn bad_input(tool: &str, e: &dyn std::fmt::Display) -> std::process::ExitCode {
+    crate::note!("{tool}: error: {e}");
+    std::process::ExitCode::from(exit::BAD_INPUT)
 }
 
 /// Where runs of `scenario` go without `--out`: `out/<scenario>-hil/<run id>/`.

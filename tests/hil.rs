@@ -67,6 +67,62 @@ fn a_delayed_controller_over_the_wire_is_the_offline_delayed_run() {
     iso.assert_clean();
 }
 
+/// Wire v2 carries any arm: the Panda (7 joints) in lockstep over the wire is its offline run.
+#[test]
+fn a_seven_joint_arm_over_the_wire_is_its_offline_run() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("panda");
+    let scenario = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("configs/scenarios/panda_ctc_friction.toml");
+    let scenario_arg = scenario.to_str().unwrap();
+    let plant = iso.plant(&[scenario_arg, "--mode", "lockstep"]);
+    let controller = iso.controller(&[scenario_arg, "--mode", "lockstep"]);
+    let c = finish(controller, LIMIT);
+    let p = finish(plant, LIMIT);
+    assert!(p.status.success(), "plant: {}", stderr(&p));
+    assert!(c.status.success(), "controller: {}", stderr(&c));
+    let csv = read_trajectory_csv(&iso.out.join("trajectory.csv")).unwrap();
+    assert!(csv.column("q7").is_some() && csv.column("q8").is_none());
+    assert_bit_identical_to_sim_of(
+        Some(&scenario),
+        &iso.out.join("trajectory.csv"),
+        &iso.out.join("sim"),
+        "panda over the wire",
+    );
+    iso.assert_clean();
+}
+
+/// A controller for another arm is refused at the handshake, with both joint counts, on
+/// both sides; nothing is recorded as a run.
+#[test]
+fn a_controller_for_another_arm_is_refused_with_both_joint_counts() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("joints");
+    let panda = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("configs/scenarios/panda_ctc_friction.toml");
+    let plant = iso.plant(&[panda.to_str().unwrap(), "--mode", "lockstep"]);
+    let controller = iso.controller(&["--mode", "lockstep"]); // the IRB 120's six joints
+    let c = finish(controller, LIMIT);
+    let p = finish(plant, LIMIT);
+    assert_eq!(p.status.code(), Some(2), "plant: {}", stderr(&p));
+    let message = stderr(&p);
+    assert!(
+        message.contains("7 joints") && message.contains("6 joints"),
+        "plant: {message}"
+    );
+    assert_eq!(c.status.code(), Some(2), "controller: {}", stderr(&c));
+    let message = stderr(&c);
+    assert!(
+        message.contains("7 joints") && message.contains("6 joints"),
+        "controller: {message}"
+    );
+    assert!(
+        !iso.out.join("report.json").exists(),
+        "a refused pairing is not a run"
+    );
+    iso.assert_clean();
+}
+
 #[test]
 fn realtime_run_completes_with_a_report() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
@@ -301,12 +357,18 @@ fn a_peer_with_an_incompatible_payload_gets_a_clear_error() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let iso = Isolation::new("wrongtype");
     {
+        /// A peer of wire v1: six joints, no count, 128 bytes.
         #[repr(C)]
         #[derive(Debug, Clone, Copy, ZeroCopySend)]
-        #[type_name("armhil.StateSample.v0")]
+        #[type_name("armhil.StateSample.v1")]
         struct OldState {
+            abi_version: u32,
+            flags: u32,
             seq: u64,
+            sim_time_s: f64,
+            publish_time_ns: u64,
             q: [f64; 6],
+            qd: [f64; 6],
         }
         let config = armhil::transport::domain_config(&iso.domain).unwrap();
         let node = NodeBuilder::new()
@@ -323,7 +385,7 @@ fn a_peer_with_an_incompatible_payload_gets_a_clear_error() {
         assert_eq!(p.status.code(), Some(2));
         let err = stderr(&p);
         assert!(
-            err.contains("incompatible payload") && err.contains("armhil.StateSample.v1"),
+            err.contains("incompatible payload") && err.contains("armhil.StateSample.v2"),
             "{err}"
         );
     }

@@ -14,11 +14,13 @@
 
 #include "armhil.h"
 
+#define JOINTS 6 /* eq. 24 is the IRB 120's */
+
 int main(int argc, char **argv) {
     const char *prefix = argc > 1 ? argv[1] : "default";
     const char *domain = argc > 2 ? argv[2] : NULL;
-    const double amplitude[ARMHIL_JOINTS] = {2.0, 1.5, 1.0, 2.5, 2.0, 3.0};
-    const double omega_n[ARMHIL_JOINTS] = {15.0, 15.0, 15.0, 25.0, 25.0, 30.0};
+    const double amplitude[JOINTS] = {2.0, 1.5, 1.0, 2.5, 2.0, 3.0};
+    const double omega_n[JOINTS] = {15.0, 15.0, 15.0, 25.0, 25.0, 30.0};
     const double w = 2.0 * M_PI;
 
     armhil_model *model = NULL;
@@ -47,9 +49,14 @@ int main(int argc, char **argv) {
             fprintf(stderr, "ctc_controller: %s: %s\n", armhil_strerror(rc), armhil_last_error());
             break;
         }
+        if (s.joints != JOINTS) {
+            fprintf(stderr, "ctc_controller: the plant's arm has %u joints; eq. 24 is for %d\n",
+                    s.joints, JOINTS);
+            break;
+        }
         uint64_t started = armhil_now_ns();
-        double v[ARMHIL_JOINTS], tau[ARMHIL_JOINTS];
-        for (int i = 0; i < ARMHIL_JOINTS; i++) {
+        double v[JOINTS], tau[JOINTS];
+        for (int i = 0; i < JOINTS; i++) {
             double phase = w * s.sim_time_s;
             double q_d = amplitude[i] * sin(phase);
             double qd_d = amplitude[i] * w * cos(phase);

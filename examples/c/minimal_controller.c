@@ -13,14 +13,20 @@ int main(int argc, char **argv) {
         fprintf(stderr, "%s\n", armhil_last_error());    /* NULL domain: $ARMHIL_DOMAIN */
         return 2;
     }
+    const int n = armhil_model_dof(m);                      /* joints of the model */
     int rc;
     for (;;) {
         armhil_state s;
         rc = armhil_wait_state(c, 100000, &s);              /* 100 ms */
         if (rc == ARMHIL_TIMEOUT) continue;                 /* not started yet, or alive */
         if (rc != ARMHIL_OK) break;                         /* ARMHIL_E_PLANT_GONE, ... */
-        double v[ARMHIL_JOINTS], tau[ARMHIL_JOINTS];
-        for (int i = 0; i < ARMHIL_JOINTS; i++) v[i] = -100.0 * s.q[i] - 20.0 * s.qd[i];
+        if ((int)s.joints != n) {                           /* another arm on the plant */
+            fprintf(stderr, "the plant has %u joints, the model %d\n", s.joints, n);
+            rc = ARMHIL_E_INCOMPATIBLE;
+            break;
+        }
+        double v[ARMHIL_MAX_JOINTS], tau[ARMHIL_MAX_JOINTS];
+        for (int i = 0; i < n; i++) v[i] = -100.0 * s.q[i] - 20.0 * s.qd[i];
         armhil_model_inverse_dynamics(m, s.q, s.qd, v, tau);
         rc = armhil_send_torque(c, s.seq, tau, 0);
         if (rc != ARMHIL_OK || (s.flags & ARMHIL_FLAG_STOPPING)) break;

@@ -26,16 +26,18 @@ int main(int argc, char **argv) {
         return 2;
     }
     std::unique_ptr<armhil_client, ClientDeleter> client(raw_client);
-    const std::array<double, ARMHIL_JOINTS> kp{400, 600, 300, 40, 30, 1}, kd{40, 60, 25, 2, 1.5, 0.01};
+    constexpr int joints = 6;  // the IRB 120's gains
+    const std::array<double, joints> kp{400, 600, 300, 40, 30, 1}, kd{40, 60, 25, 2, 1.5, 0.01};
     for (;;) {
         armhil_state s{};
         int rc = armhil_wait_state(client.get(), 100000, &s);
         if (rc == ARMHIL_TIMEOUT) continue;       // the plant has not started yet, or is alive
         if (rc == ARMHIL_E_PLANT_GONE) return 3;  // its process died or left
         if (rc != ARMHIL_OK) return 1;
-        std::array<double, ARMHIL_JOINTS> tau{};
+        if (s.joints != joints) return 2;         // another arm on the plant
+        std::array<double, joints> tau{};
         armhil_model_gravity(model.get(), s.q, tau.data());
-        for (int i = 0; i < ARMHIL_JOINTS; i++) tau[i] += -kp[i] * s.q[i] - kd[i] * s.qd[i];
+        for (int i = 0; i < joints; i++) tau[i] += -kp[i] * s.q[i] - kd[i] * s.qd[i];
         if (armhil_send_torque(client.get(), s.seq, tau.data(), 0) != ARMHIL_OK) return 1;
         if (s.flags & ARMHIL_FLAG_STOPPING) return 0;
     }

@@ -46,7 +46,7 @@ def main():
                 print(f"ctc_controller.py: the plant is gone; answered {answered} states", file=sys.stderr)
                 return 3
             started = time.monotonic_ns()
-            tau = computed_torque(model, state.sim_time_s, list(state.q), list(state.qd))
+            tau = computed_torque(model, state.sim_time_s, state.positions(), state.velocities())
             client.send_torque(state.seq, tau, time.monotonic_ns() - started)
             answered += 1
             if state.flags & FLAG_STOPPING:

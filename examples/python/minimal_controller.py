@@ -8,7 +8,8 @@ from armhil import FLAG_STOPPING, Client, Model
 model = Model()  # the built-in IRB 120 (through libarmhil.so)
 with Client(sys.argv[1] if len(sys.argv) > 1 else "default") as c:  # domain: $ARMHIL_DOMAIN
     while (s := c.wait_state()) is not None:  # waits for the plant; None: the plant is gone
-        v = [-100.0 * q - 20.0 * qd for q, qd in zip(s.q, s.qd)]
-        c.send_torque(s.seq, model.inverse_dynamics(list(s.q), list(s.qd), v))
+        q, qd = s.positions(), s.velocities()  # the plant's `joints` values
+        v = [-100.0 * qi - 20.0 * qdi for qi, qdi in zip(q, qd)]
+        c.send_torque(s.seq, model.inverse_dynamics(q, qd, v))  # raises on another arm
         if s.flags & FLAG_STOPPING:  # the last state of the run
             break

@@ -12,21 +12,23 @@ import iceoryx2 as iox
 class StateSample(ctypes.Structure):
     _fields_ = [("abi_version", ctypes.c_uint32), ("flags", ctypes.c_uint32), ("seq", ctypes.c_uint64),
                 ("sim_time_s", ctypes.c_double), ("publish_time_ns", ctypes.c_uint64),
-                ("q", ctypes.c_double * 6), ("qd", ctypes.c_double * 6)]
+                ("joints", ctypes.c_uint32), ("reserved", ctypes.c_uint32),
+                ("q", ctypes.c_double * 16), ("qd", ctypes.c_double * 16)]
 
     @staticmethod
     def type_name():  # iceoryx2 compares this name, the size and the alignment with the plant's
-        return "armhil.StateSample.v1"
+        return "armhil.StateSample.v2"
 
 
 class TorqueSample(ctypes.Structure):
     _fields_ = [("abi_version", ctypes.c_uint32), ("flags", ctypes.c_uint32), ("seq", ctypes.c_uint64),
                 ("publish_time_ns", ctypes.c_uint64), ("compute_time_ns", ctypes.c_uint64),
-                ("tau", ctypes.c_double * 6)]
+                ("joints", ctypes.c_uint32), ("reserved", ctypes.c_uint32),
+                ("tau", ctypes.c_double * 16)]
 
     @staticmethod
     def type_name():
-        return "armhil.TorqueSample.v1"
+        return "armhil.TorqueSample.v2"
 
 
 prefix = sys.argv[1]
@@ -65,8 +67,11 @@ while time.monotonic() - silent_since < 10.0:  # this sketch gives up after 10 s
     if newest is None:
         continue
     silent_since = time.monotonic()
-    answer = TorqueSample(abi_version=1, seq=newest.seq, publish_time_ns=time.monotonic_ns())
-    for i in range(6):  # a handshake state (flag 16) is answered like any other
+    if newest.joints != len(KP):  # these gains are the IRB 120's six
+        sys.exit(f"the plant's arm has {newest.joints} joints, these gains are for {len(KP)}")
+    answer = TorqueSample(abi_version=2, seq=newest.seq, publish_time_ns=time.monotonic_ns(),
+                          joints=newest.joints)  # the plant's count, or it is not applied
+    for i in range(newest.joints):  # a handshake state (flag 16) is answered like any other
         answer.tau[i] = -KP[i] * newest.q[i] - KD[i] * newest.qd[i]
     torques.send_copy(answer)
     torque_ready.notify()

@@ -16,7 +16,7 @@ from .wire import (
     FLAG_LOCKSTEP,
     FLAG_RUNNING,
     FLAG_STOPPING,
-    JOINTS,
+    MAX_JOINTS,
     StateSample,
     TorqueSample,
 )
@@ -29,7 +29,7 @@ __all__ = [
     "FLAG_LOCKSTEP",
     "FLAG_RUNNING",
     "FLAG_STOPPING",
-    "JOINTS",
+    "MAX_JOINTS",
     "Model",
     "StateSample",
     "TorqueSample",

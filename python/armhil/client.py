@@ -139,11 +139,12 @@ class Client:
                 s = wire.StateSample.from_buffer_copy(sample.payload().contents)
                 self._plant_seen = True
                 if s.flags & wire.FLAG_HANDSHAKE:
-                    handshake = s.seq
+                    handshake = (s.seq, s.joints)
                 elif (self._last_seq is None or s.seq > self._last_seq) and (newest is None or s.seq > newest.seq):
                     newest = s
             if handshake is not None:
-                self._publish(wire.TorqueSample(abi_version=wire.ABI_VERSION, seq=handshake))
+                seq, joints = handshake
+                self._publish(wire.TorqueSample(abi_version=wire.ABI_VERSION, seq=seq, joints=joints))
             if newest is not None:
                 if newest.abi_version != wire.ABI_VERSION:
                     raise ArmhilError(
@@ -175,10 +176,15 @@ class Client:
         return True
 
     def send_torque(self, seq: int, tau, compute_time_ns: int = 0):
-        """Answers state `seq` with `tau` (6 torques, N m)."""
-        sample = wire.TorqueSample(abi_version=wire.ABI_VERSION, seq=seq, compute_time_ns=compute_time_ns)
-        for i in range(wire.JOINTS):
-            sample.tau[i] = float(tau[i])
+        """Answers state `seq` with `tau`, one torque per joint of the plant's arm (its
+        `joints`), N m."""
+        if not 1 <= len(tau) <= wire.MAX_JOINTS:
+            raise ArmhilError(f"tau has {len(tau)} values; a torque carries 1 to {wire.MAX_JOINTS}")
+        sample = wire.TorqueSample(
+            abi_version=wire.ABI_VERSION, seq=seq, compute_time_ns=compute_time_ns, joints=len(tau)
+        )
+        for i, value in enumerate(tau):
+            sample.tau[i] = float(value)
         self._publish(sample)
 
     def plant_alive(self) -> bool:

@@ -4,9 +4,6 @@ import ctypes
 import os
 from pathlib import Path
 
-from . import wire
-
-_Vec = ctypes.c_double * wire.JOINTS
 
 
 def _library_path() -> str:
@@ -18,7 +15,8 @@ def _library_path() -> str:
 
 
 class Model:
-    """A 6-joint robot model; `path=None` loads the built-in IRB 120 (configs/irb120.toml)."""
+    """A robot model of any joint count (`dof`); `path=None` loads the built-in IRB 120
+    (configs/irb120.toml)."""
 
     def __init__(self, path=None, library=None):
         self._lib = ctypes.CDLL(library or _library_path())
@@ -28,17 +26,26 @@ class Model:
         rc = self._lib.armhil_model_load(arg, ctypes.byref(self._handle))
         if rc != 0:
             raise RuntimeError(f"armhil model: {self._lib.armhil_last_error().decode()}")
+        self.dof = self._lib.armhil_model_dof(self._handle)
+        self._vec = ctypes.c_double * self.dof
+
+    def _vector(self, values):
+        if len(values) != self.dof:
+            raise ValueError(f"expected {self.dof} values (one per joint), got {len(values)}")
+        return self._vec(*values)
 
     def inverse_dynamics(self, q, qd, qdd):
         """tau = M(q) qdd + C(q, qd) qd + g(q), N m."""
-        tau = _Vec()
-        self._lib.armhil_model_inverse_dynamics(self._handle, _Vec(*q), _Vec(*qd), _Vec(*qdd), tau)
+        tau = self._vec()
+        self._lib.armhil_model_inverse_dynamics(
+            self._handle, self._vector(q), self._vector(qd), self._vector(qdd), tau
+        )
         return list(tau)
 
     def gravity(self, q):
         """g(q), N m."""
-        tau = _Vec()
-        self._lib.armhil_model_gravity(self._handle, _Vec(*q), tau)
+        tau = self._vec()
+        self._lib.armhil_model_gravity(self._handle, self._vector(q), tau)
         return list(tau)
 
     def __del__(self):

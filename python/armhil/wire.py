@@ -1,10 +1,11 @@
-"""The armhil wire, ABI v1 (src/wire/mod.rs, docs/wire.md): ctypes mirrors of the samples
+"""The armhil wire, ABI v2 (src/wire/mod.rs, docs/wire.md): ctypes mirrors of the samples
 and the one settings spec every peer must use."""
 
 import ctypes
 
-ABI_VERSION = 1
-JOINTS = 6
+ABI_VERSION = 2
+# The arrays' size; a sample's `joints` says how many entries count (the plant's arm).
+MAX_JOINTS = 16
 
 FLAG_RUNNING = 1
 FLAG_FAULTED = 2
@@ -28,7 +29,7 @@ DEFAULT_DOMAIN = "iox2_"
 
 
 class StateSample(ctypes.Structure):
-    """armhil.StateSample.v1 (128 bytes): the plant's state at the start of period `seq`."""
+    """armhil.StateSample.v2 (296 bytes): the plant's state at the start of period `seq`."""
 
     _fields_ = [
         ("abi_version", ctypes.c_uint32),
@@ -36,17 +37,27 @@ class StateSample(ctypes.Structure):
         ("seq", ctypes.c_uint64),
         ("sim_time_s", ctypes.c_double),
         ("publish_time_ns", ctypes.c_uint64),
-        ("q", ctypes.c_double * JOINTS),
-        ("qd", ctypes.c_double * JOINTS),
+        ("joints", ctypes.c_uint32),
+        ("reserved", ctypes.c_uint32),
+        ("q", ctypes.c_double * MAX_JOINTS),
+        ("qd", ctypes.c_double * MAX_JOINTS),
     ]
 
     @staticmethod
     def type_name() -> str:
-        return "armhil.StateSample.v1"
+        return "armhil.StateSample.v2"
+
+    def positions(self) -> list:
+        """The `joints` measured positions, rad."""
+        return list(self.q)[: min(self.joints, MAX_JOINTS)]
+
+    def velocities(self) -> list:
+        """The `joints` measured velocities, rad/s."""
+        return list(self.qd)[: min(self.joints, MAX_JOINTS)]
 
 
 class TorqueSample(ctypes.Structure):
-    """armhil.TorqueSample.v1 (80 bytes): the answer to the state with the same `seq`."""
+    """armhil.TorqueSample.v2 (168 bytes): the answer to the state with the same `seq`."""
 
     _fields_ = [
         ("abi_version", ctypes.c_uint32),
@@ -54,15 +65,17 @@ class TorqueSample(ctypes.Structure):
         ("seq", ctypes.c_uint64),
         ("publish_time_ns", ctypes.c_uint64),
         ("compute_time_ns", ctypes.c_uint64),
-        ("tau", ctypes.c_double * JOINTS),
+        ("joints", ctypes.c_uint32),
+        ("reserved", ctypes.c_uint32),
+        ("tau", ctypes.c_double * MAX_JOINTS),
     ]
 
     @staticmethod
     def type_name() -> str:
-        return "armhil.TorqueSample.v1"
+        return "armhil.TorqueSample.v2"
 
 
-assert ctypes.sizeof(StateSample) == 128 and ctypes.sizeof(TorqueSample) == 80
+assert ctypes.sizeof(StateSample) == 296 and ctypes.sizeof(TorqueSample) == 168
 
 
 def service_names(prefix: str) -> dict:

@@ -5,7 +5,7 @@ use crate::dynamics::JointVector;
 use crate::scenario::HilConfig;
 use crate::timing::{self, monotonic_ns, RtOptions};
 use crate::transport::{self, ControllerEndpoint, PeerState};
-use crate::wire::{self, plant_flags, TorqueSample, JOINTS};
+use crate::wire::{self, plant_flags, TorqueSample};
 
 use super::fault_injection::{publish_answer, FaultInjection, Injector};
 use super::HilError;
@@ -71,12 +71,13 @@ impl ControllerExit {
 
 /// Connects to the plant on `options.prefix` and answers each state with `controller`'s
 /// torque until the plant stops, dies or stalls, or a signal arrives.
-pub fn run_controller<C: Controller<JOINTS>>(
+pub fn run_controller<const N: usize, C: Controller<N>>(
     controller: &mut C,
     options: &ControllerRunOptions,
 ) -> Result<ControllerExit, HilError> {
     let hil = &options.hil;
-    let endpoint = ControllerEndpoint::open(&options.domain, &options.prefix, options.run_token)?;
+    let endpoint =
+        ControllerEndpoint::open(&options.domain, &options.prefix, options.run_token, Some(N))?;
     let _rt = timing::apply_rt_or_warn(
         "armhil-controller",
         &RtOptions {
@@ -102,16 +103,23 @@ pub fn run_controller<C: Controller<JOINTS>>(
             hil.busy_poll,
         );
         let Some((state, _)) = wait.sample else {
+            if let Some(plant) = endpoint.mismatched_plant_joints() {
+                return Err(HilError::Mismatch(wire::WireMismatch::Joints {
+                    plant,
+                    controller: N,
+                    side: "this controller",
+                }));
+            }
             return Ok(no_state_exit(&endpoint, options, answered, last_seq));
         };
-        state.check_abi("this controller")?;
+        state.check("this controller", Some(N))?;
         let started = monotonic_ns();
         let tau = controller.update(
             state.sim_time_s,
-            &JointVector::from(state.q),
-            &JointVector::from(state.qd),
+            &JointVector::from_column_slice(state.positions()),
+            &JointVector::from_column_slice(state.velocities()),
         );
-        let sample = TorqueSample::answer(state.seq, tau.into(), monotonic_ns() - started);
+        let sample = TorqueSample::answer(state.seq, tau.as_slice(), monotonic_ns() - started);
         publish_answer(&endpoint, &mut injector, sample)?;
         answered += 1;
         last_seq = Some(state.seq);

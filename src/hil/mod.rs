@@ -33,7 +33,7 @@ pub enum HilError {
     #[error(transparent)]
     Wire(#[from] crate::transport::WireError),
     #[error(transparent)]
-    Abi(#[from] crate::wire::AbiMismatch),
+    Mismatch(#[from] crate::wire::WireMismatch),
     #[error(transparent)]
     Output(#[from] crate::record::RunFolderError),
     #[error(
@@ -62,7 +62,7 @@ pub enum HilError {
 /// let outcome = armhil::hil::serve("default", &mut hold_still).unwrap();
 /// println!("{outcome:?}");
 /// ```
-pub fn serve<C: crate::control::Controller<{ crate::wire::JOINTS }>>(
+pub fn serve<const N: usize, C: crate::control::Controller<N>>(
     prefix: &str,
     controller: &mut C,
 ) -> Result<ControllerExit, HilError> {

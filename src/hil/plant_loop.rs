@@ -9,7 +9,7 @@ use crate::record::{Recorder, Row, RunFolder, SummaryAccumulator, TickRecord};
 use crate::scenario::{HilConfig, HilMode, MissPolicy, PlantSide};
 use crate::timing::{self, monotonic_ns, RtGuard, RtOptions, TickWait};
 use crate::transport::{self, PeerState, PlantEndpoint, TorqueWait};
-use crate::wire::{self, plant_flags, StateSample, ABI_VERSION, JOINTS};
+use crate::wire::{self, plant_flags, StateSample, WireMismatch};
 
 use super::miss_tracker::{MissEvent, MissTracker};
 use super::report::{HilReport, LatencySet, StopReason, TickCounters};
@@ -86,12 +86,12 @@ impl LoopClock {
 }
 
 /// One HIL run of the plant side.
-struct PlantLoop<'a> {
-    setup: PlantSide<JOINTS>,
+struct PlantLoop<'a, const N: usize> {
+    setup: PlantSide<N>,
     options: &'a PlantRunOptions,
     folder: RunFolder,
     endpoint: PlantEndpoint,
-    recorder: Recorder<JOINTS>,
+    recorder: Recorder<N>,
     rt: RtGuard,
     clock: LoopClock,
     lockstep: bool,
@@ -99,15 +99,15 @@ struct PlantLoop<'a> {
     latency: LatencySet,
     counters: TickCounters,
     misses: MissTracker,
-    summary: SummaryAccumulator<JOINTS>,
-    last_torque: JointVector<JOINTS>,
+    summary: SummaryAccumulator<N>,
+    last_torque: JointVector<N>,
     /// Wall time of the ticks (first to last), s.
     loop_wall_time_s: f64,
 }
 
 /// Runs the plant side of a HIL scenario; returns the report (also written to `out_dir`).
-pub fn run_plant(
-    setup: PlantSide<JOINTS>,
+pub fn run_plant<const N: usize>(
+    setup: PlantSide<N>,
     options: &PlantRunOptions,
 ) -> Result<HilReport, HilError> {
     let mut run = PlantLoop::open(setup, options)?;
@@ -124,28 +124,20 @@ pub fn run_plant(
     Ok(run.finish())
 }
 
-fn state_sample(
+fn state_sample<const N: usize>(
     seq: u64,
     t: f64,
-    measured: &(JointVector<JOINTS>, JointVector<JOINTS>),
+    measured: &(JointVector<N>, JointVector<N>),
     flags: u32,
 ) -> StateSample {
-    StateSample {
-        abi_version: ABI_VERSION,
-        flags,
-        seq,
-        sim_time_s: t,
-        publish_time_ns: 0,
-        q: measured.0.into(),
-        qd: measured.1.into(),
-    }
+    StateSample::new(seq, t, measured.0.as_slice(), measured.1.as_slice(), flags)
 }
 
-impl<'a> PlantLoop<'a> {
+impl<'a, const N: usize> PlantLoop<'a, N> {
     /// Takes the run folder (its own: no other run's files are touched), opens the
     /// endpoint, starts the recorder, then applies the RT settings (after the recorder thread
     /// exists: it must not inherit the plant's CPU and priority).
-    fn open(setup: PlantSide<JOINTS>, options: &'a PlantRunOptions) -> Result<Self, HilError> {
+    fn open(setup: PlantSide<N>, options: &'a PlantRunOptions) -> Result<Self, HilError> {
         let hil = &options.hil;
         let folder = RunFolder::create(options.out_dir.as_deref(), &options.out_parent)?;
         if setup.settings.continuous {
@@ -158,7 +150,7 @@ impl<'a> PlantLoop<'a> {
             setup.name, hil.mode, options.prefix
         );
         let endpoint =
-            match PlantEndpoint::open(&options.domain, &options.prefix, options.run_token) {
+            match PlantEndpoint::open(&options.domain, &options.prefix, options.run_token, N) {
                 Ok(e) => e,
                 Err(e) => {
                     folder.abandon(&[]);
@@ -166,7 +158,7 @@ impl<'a> PlantLoop<'a> {
                 }
             };
         let with_reference = setup.reference.is_some();
-        let recorder = match Recorder::<JOINTS>::start(&csv, &comment, with_reference) {
+        let recorder = match Recorder::<N>::start(&csv, &comment, with_reference) {
             Ok(r) => r,
             Err(e) => {
                 folder.abandon(&[TRAJECTORY_CSV]);
@@ -234,6 +226,13 @@ impl<'a> PlantLoop<'a> {
                 .wait_torque(wire::HANDSHAKE_SEQ, deadline, hil.busy_poll);
             if wait.sample.is_some() {
                 return Ok(());
+            }
+            if let Some(controller) = self.endpoint.mismatched_joints() {
+                return Err(HilError::Mismatch(WireMismatch::Joints {
+                    plant: N as u32,
+                    controller: controller as usize,
+                    side: "the controller that answered",
+                }));
             }
         }
     }
@@ -356,7 +355,7 @@ impl<'a> PlantLoop<'a> {
                         self.clock.time(k)
                     );
                 }
-                self.last_torque = JointVector::from(torque.tau);
+                self.last_torque = JointVector::from_column_slice(torque.torques());
                 (self.last_torque, false, rtt_ns as f64 / 1e3)
             }
             None => {
@@ -436,7 +435,7 @@ impl<'a> PlantLoop<'a> {
     fn apply(
         &mut self,
         k: u64,
-        command: &JointVector<JOINTS>,
+        command: &JointVector<N>,
         missed: bool,
         round_trip_us: f64,
         step: bool,
@@ -452,7 +451,7 @@ impl<'a> PlantLoop<'a> {
 
     /// The torque the plant applies over this period: `command` sanitised (bad values
     /// counted), or none while braked.
-    fn actuate(&mut self, command: &JointVector<JOINTS>) -> JointVector<JOINTS> {
+    fn actuate(&mut self, command: &JointVector<N>) -> JointVector<N> {
         if self.misses.faulted() {
             JointVector::zeros()
         } else {
@@ -461,13 +460,7 @@ impl<'a> PlantLoop<'a> {
     }
 
     /// Records tick k: the state at t_k and the torque `applied` over the period.
-    fn record_tick(
-        &mut self,
-        k: u64,
-        applied: &JointVector<JOINTS>,
-        missed: bool,
-        round_trip_us: f64,
-    ) {
+    fn record_tick(&mut self, k: u64, applied: &JointVector<N>, missed: bool, round_trip_us: f64) {
         let faulted = self.misses.faulted();
         if faulted {
             self.counters.faulted_ticks += 1;

@@ -412,6 +412,10 @@ pub struct PlantEndpoint {
     prefix: String,
     /// Torques must carry this in `flags` (0: any).
     run_token: u32,
+    /// The plant's joint count: a torque for another count is invalid.
+    joints: u32,
+    /// The joint count of the last torque refused for its count (this run's ABI and token).
+    mismatched_joints: std::cell::Cell<Option<u32>>,
 }
 
 /// What waiting for the peer's sample produced; the same shape on both sides.
@@ -448,8 +452,14 @@ pub type StateWait = Wait<StateSample>;
 impl PlantEndpoint {
     /// Opens (or creates) the services on `prefix` in the iceoryx2 `domain`; refuses a
     /// second plant. With a nonzero `run_token` only torques whose `flags` carry it count
-    /// (`armhil run` pairs its plant with its own controller so); others are invalid.
-    pub fn open(domain: &str, prefix: &str, run_token: u32) -> Result<Self, TransportSetupError> {
+    /// (`armhil run` pairs its plant with its own controller so); others are invalid, as are
+    /// torques for another count than the arm's `joints`.
+    pub fn open(
+        domain: &str,
+        prefix: &str,
+        run_token: u32,
+        joints: usize,
+    ) -> Result<Self, TransportSetupError> {
         let sv = Services::open(domain, prefix, &wire::plant_node_name(prefix))?;
         let second = TransportSetupError::SecondPlant {
             prefix: prefix.to_string(),
@@ -465,6 +475,8 @@ impl PlantEndpoint {
             node: sv.node,
             prefix: prefix.to_string(),
             run_token,
+            joints: joints as u32,
+            mismatched_joints: std::cell::Cell::new(None),
         })
     }
 
@@ -472,10 +484,24 @@ impl PlantEndpoint {
         &self.prefix
     }
 
-    /// Not this run's: another wire version, or another run's token.
+    /// The joint count of the last torque of this run's ABI and token that was refused for
+    /// its count (a controller for another arm), if any.
+    pub fn mismatched_joints(&self) -> Option<u32> {
+        self.mismatched_joints.get()
+    }
+
+    /// Not this run's: another wire version, another run's token, or another arm's joint
+    /// count (remembered for the message).
     #[inline]
     fn foreign(&self, t: &TorqueSample) -> bool {
-        t.abi_version != ABI_VERSION || (self.run_token != 0 && t.flags != self.run_token)
+        if t.abi_version != ABI_VERSION || (self.run_token != 0 && t.flags != self.run_token) {
+            return true;
+        }
+        if t.joints != self.joints {
+            self.mismatched_joints.set(Some(t.joints));
+            return true;
+        }
+        false
     }
 
     /// Publishes a state (zero copy: written into the loaned sample) and wakes controllers.
@@ -557,13 +583,24 @@ pub struct ControllerEndpoint {
     plant_seen: std::cell::Cell<bool>,
     /// Carried in every torque's `flags` (0: none).
     run_token: u32,
+    /// The controller's joint count (None: the plant's, whatever it is).
+    joints: Option<usize>,
+    /// The joint count of a plant whose handshake did not match `joints`.
+    mismatched_plant_joints: std::cell::Cell<Option<u32>>,
 }
 
 impl ControllerEndpoint {
     /// Opens the services on `prefix` in the iceoryx2 `domain` (creating them if the plant
     /// is not up yet); refuses a second controller. Every torque it sends carries
-    /// `run_token` in its `flags` (0 for a plant started without one).
-    pub fn open(domain: &str, prefix: &str, run_token: u32) -> Result<Self, TransportSetupError> {
+    /// `run_token` in its `flags` (0 for a plant started without one). Handshakes are
+    /// answered for `joints` (None: the plant's count), so that a plant of another arm refuses
+    /// this controller at once.
+    pub fn open(
+        domain: &str,
+        prefix: &str,
+        run_token: u32,
+        joints: Option<usize>,
+    ) -> Result<Self, TransportSetupError> {
         let sv = Services::open(domain, prefix, &wire::controller_node_name(prefix))?;
         let second = TransportSetupError::SecondController {
             prefix: prefix.to_string(),
@@ -579,7 +616,15 @@ impl ControllerEndpoint {
             prefix: prefix.to_string(),
             plant_seen: std::cell::Cell::new(false),
             run_token,
+            joints,
+            mismatched_plant_joints: std::cell::Cell::new(None),
         })
+    }
+
+    /// The joint count of a plant whose handshake state was for another count than this
+    /// controller's (`wait_state` then returns at once, with no state).
+    pub fn mismatched_plant_joints(&self) -> Option<u32> {
+        self.mismatched_plant_joints.get()
     }
 
     /// Whether a plant has published on this prefix since the endpoint opened (a handshake
@@ -600,7 +645,7 @@ impl ControllerEndpoint {
     #[inline]
     pub fn wait_state(&self, after: Option<u64>, deadline_ns: u64, busy_poll: bool) -> StateWait {
         let mut result = StateWait::default();
-        let mut handshake: Option<u64> = None;
+        let mut handshake: Option<(u64, usize)> = None;
         let subscriber = &self.state_subscriber;
         let (_, peer_dead) = wait_until(
             &self.state_listener,
@@ -612,7 +657,10 @@ impl ControllerEndpoint {
                     let s = *sample;
                     self.plant_seen.set(true);
                     if s.flags & wire::plant_flags::HANDSHAKE != 0 {
-                        handshake = Some(s.seq);
+                        if self.joints.is_some_and(|n| n != s.joints as usize) {
+                            self.mismatched_plant_joints.set(Some(s.joints));
+                        }
+                        handshake = Some((s.seq, self.joints.unwrap_or(s.joint_count())));
                     } else if after.is_none_or(|a| s.seq > a)
                         && result.sample.is_none_or(|(n, _)| s.seq > n.seq)
                     {
@@ -622,10 +670,11 @@ impl ControllerEndpoint {
                         result.stale += 1;
                     }
                 }
-                if let Some(seq) = handshake.take() {
-                    let _ = self.publish_torque(TorqueSample::answer(seq, [0.0; wire::JOINTS], 0));
+                if let Some((seq, joints)) = handshake.take() {
+                    let zero = [0.0; wire::MAX_JOINTS];
+                    let _ = self.publish_torque(TorqueSample::answer(seq, &zero[..joints], 0));
                 }
-                result.sample.is_some()
+                result.sample.is_some() || self.mismatched_plant_joints.get().is_some()
             },
         );
         result.peer_dead = peer_dead;

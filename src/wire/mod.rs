@@ -10,23 +10,23 @@
 //! | `armhil/<prefix>/torque` | [`TorqueSample`] | the controller (at most one) | the plant |
 //! | `armhil/<prefix>/torque_ready` | event id 1 | the controller | the plant |
 //!
-//! The type names carry the ABI version (`armhil.StateSample.v1`): a peer built for another
+//! The type names carry the ABI version (`armhil.StateSample.v2`): a peer built for another
 //! version, or with another layout, fails to open the service with a type mismatch instead
-//! of reading garbage. The joint count is fixed by the ABI: a 7-joint arm needs ABI v2 with
-//! `[f64; 7]` arrays (or a `joints` count and arrays of the largest supported size) and new
-//! type names; v1 peers would then be refused, not misread.
+//! of reading garbage. ABI v2 carries 1 to [`MAX_JOINTS`] joints: arrays of that size and a
+//! `joints` count, fixed per run by the plant's arm. A controller for another count is
+//! refused at the handshake, with both counts in the message.
 
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of this wire layout; part of every type name.
-pub const ABI_VERSION: u32 = 1;
-/// Joints carried by ABI v1.
-pub const JOINTS: usize = 6;
+pub const ABI_VERSION: u32 = 2;
+/// The most joints a sample carries; `joints` says how many of the array's entries count.
+pub const MAX_JOINTS: usize = 16;
 
 /// iceoryx2 type name of [`StateSample`].
-pub const STATE_TYPE_NAME: &str = "armhil.StateSample.v1";
+pub const STATE_TYPE_NAME: &str = "armhil.StateSample.v2";
 /// iceoryx2 type name of [`TorqueSample`].
-pub const TORQUE_TYPE_NAME: &str = "armhil.TorqueSample.v1";
+pub const TORQUE_TYPE_NAME: &str = "armhil.TorqueSample.v2";
 
 /// Plant status bits in [`StateSample::flags`].
 pub mod plant_flags {
@@ -48,10 +48,11 @@ pub mod plant_flags {
 /// answers without counting them).
 pub const HANDSHAKE_SEQ: u64 = u64::MAX;
 
-/// One plant state, published at the start of each control period.
+/// One plant state, published at the start of each control period (296 bytes; offsets in
+/// docs/wire.md).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("armhil.StateSample.v1")]
+#[type_name("armhil.StateSample.v2")]
 pub struct StateSample {
     /// [`ABI_VERSION`].
     pub abi_version: u32,
@@ -63,16 +64,20 @@ pub struct StateSample {
     pub sim_time_s: f64,
     /// CLOCK_MONOTONIC at publication, ns.
     pub publish_time_ns: u64,
-    /// Measured joint positions, rad.
-    pub q: [f64; JOINTS],
-    /// Measured joint velocities, rad/s.
-    pub qd: [f64; JOINTS],
+    /// Joints of the plant's arm, 1 to [`MAX_JOINTS`]: the entries of `q` and `qd` that count.
+    pub joints: u32,
+    /// Zero.
+    pub reserved: u32,
+    /// Measured joint positions, rad (entries past `joints` are zero).
+    pub q: [f64; MAX_JOINTS],
+    /// Measured joint velocities, rad/s (entries past `joints` are zero).
+    pub qd: [f64; MAX_JOINTS],
 }
 
-/// One torque command, the answer to the state with the same `seq`.
+/// One torque command, the answer to the state with the same `seq` (168 bytes).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("armhil.TorqueSample.v1")]
+#[type_name("armhil.TorqueSample.v2")]
 pub struct TorqueSample {
     /// [`ABI_VERSION`].
     pub abi_version: u32,
@@ -84,47 +89,111 @@ pub struct TorqueSample {
     pub publish_time_ns: u64,
     /// Time the controller spent computing, ns.
     pub compute_time_ns: u64,
-    /// Joint torques to hold over the period, N m.
-    pub tau: [f64; JOINTS],
+    /// Joints the torque is for: the plant's count, or it is not applied.
+    pub joints: u32,
+    /// Zero.
+    pub reserved: u32,
+    /// Joint torques to hold over the period, N m (entries past `joints` are zero).
+    pub tau: [f64; MAX_JOINTS],
+}
+
+/// `values` in a zero-filled wire array (at most [`MAX_JOINTS`] are taken).
+fn wire_array(values: &[f64]) -> [f64; MAX_JOINTS] {
+    let mut out = [0.0; MAX_JOINTS];
+    let n = values.len().min(MAX_JOINTS);
+    out[..n].copy_from_slice(&values[..n]);
+    out
 }
 
 impl StateSample {
-    /// `Err` with a message naming both versions when the plant speaks another wire ABI
-    /// (`side`: who is asking, e.g. "this controller").
-    pub fn check_abi(&self, side: &'static str) -> Result<(), AbiMismatch> {
-        if self.abi_version == ABI_VERSION {
-            Ok(())
-        } else {
-            Err(AbiMismatch {
+    /// State `seq` at `sim_time_s` (s): positions `q` (rad) and velocities `qd` (rad/s) of
+    /// `q.len()` joints. The endpoint sets the publish time.
+    pub fn new(seq: u64, sim_time_s: f64, q: &[f64], qd: &[f64], flags: u32) -> Self {
+        StateSample {
+            abi_version: ABI_VERSION,
+            flags,
+            seq,
+            sim_time_s,
+            publish_time_ns: 0,
+            joints: q.len().min(MAX_JOINTS) as u32,
+            reserved: 0,
+            q: wire_array(q),
+            qd: wire_array(qd),
+        }
+    }
+
+    /// The joint count, clamped to the array size (a bad sample never indexes past it).
+    pub fn joint_count(&self) -> usize {
+        (self.joints as usize).min(MAX_JOINTS)
+    }
+
+    /// The positions that count, rad.
+    pub fn positions(&self) -> &[f64] {
+        &self.q[..self.joint_count()]
+    }
+
+    /// The velocities that count, rad/s.
+    pub fn velocities(&self) -> &[f64] {
+        &self.qd[..self.joint_count()]
+    }
+
+    /// `Err` naming both sides' values when the plant speaks another wire ABI, or (with
+    /// `joints`) has another joint count (`side`: who is asking, e.g. "this controller").
+    pub fn check(&self, side: &'static str, joints: Option<usize>) -> Result<(), WireMismatch> {
+        if self.abi_version != ABI_VERSION {
+            return Err(WireMismatch::Abi {
                 plant: self.abi_version,
                 side,
-            })
+            });
+        }
+        match joints {
+            Some(n) if n != self.joints as usize => Err(WireMismatch::Joints {
+                plant: self.joints,
+                controller: n,
+                side,
+            }),
+            _ => Ok(()),
         }
     }
 }
 
-/// A state sample of another wire ABI than this side's ([`ABI_VERSION`]).
+/// A peer that does not fit this side: another wire ABI, or another joint count.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("the plant speaks wire ABI {plant} but {side} speaks {ABI_VERSION}")]
-pub struct AbiMismatch {
-    /// The plant's `abi_version`.
-    pub plant: u32,
-    /// Who noticed ("this controller", "this library").
-    pub side: &'static str,
+pub enum WireMismatch {
+    #[error("the plant speaks wire ABI {plant} but {side} speaks {ABI_VERSION}")]
+    Abi {
+        /// The plant's `abi_version`.
+        plant: u32,
+        /// Who noticed ("this controller", "this library").
+        side: &'static str,
+    },
+    #[error("the plant's arm has {plant} joints but {side} is for {controller} joints: run a scenario (or model) of the same arm on both sides")]
+    Joints {
+        plant: u32,
+        controller: usize,
+        side: &'static str,
+    },
 }
 
 impl TorqueSample {
-    /// The answer to state `seq`: `tau` (N m) held over its period, computed in
-    /// `compute_time_ns`. The endpoint sets the publish time and the run token.
-    pub fn answer(seq: u64, tau: [f64; JOINTS], compute_time_ns: u64) -> Self {
+    /// The answer to state `seq`: `tau` (N m, one per joint) held over its period, computed
+    /// in `compute_time_ns`. The endpoint sets the publish time and the run token.
+    pub fn answer(seq: u64, tau: &[f64], compute_time_ns: u64) -> Self {
         TorqueSample {
             abi_version: ABI_VERSION,
             flags: 0,
             seq,
             publish_time_ns: 0,
             compute_time_ns,
-            tau,
+            joints: tau.len().min(MAX_JOINTS) as u32,
+            reserved: 0,
+            tau: wire_array(tau),
         }
+    }
+
+    /// The torques that count, N m.
+    pub fn torques(&self) -> &[f64] {
+        &self.tau[..(self.joints as usize).min(MAX_JOINTS)]
     }
 }
 
@@ -217,12 +286,17 @@ mod tests {
 
     #[test]
     fn layout_is_the_documented_abi() {
-        assert_eq!(core::mem::size_of::<StateSample>(), 128);
-        assert_eq!(core::mem::align_of::<StateSample>(), 8);
-        assert_eq!(core::mem::size_of::<TorqueSample>(), 80);
-        assert_eq!(core::mem::offset_of!(StateSample, q), 32);
-        assert_eq!(core::mem::offset_of!(StateSample, qd), 80);
-        assert_eq!(core::mem::offset_of!(TorqueSample, tau), 32);
+        use core::mem::{align_of, offset_of, size_of};
+        assert_eq!(size_of::<StateSample>(), 296);
+        assert_eq!(align_of::<StateSample>(), 8);
+        assert_eq!(offset_of!(StateSample, publish_time_ns), 24);
+        assert_eq!(offset_of!(StateSample, joints), 32);
+        assert_eq!(offset_of!(StateSample, q), 40);
+        assert_eq!(offset_of!(StateSample, qd), 168);
+        assert_eq!(size_of::<TorqueSample>(), 168);
+        assert_eq!(offset_of!(TorqueSample, compute_time_ns), 24);
+        assert_eq!(offset_of!(TorqueSample, joints), 32);
+        assert_eq!(offset_of!(TorqueSample, tau), 40);
         assert_eq!(
             unsafe { <StateSample as iceoryx2::prelude::ZeroCopySend>::type_name() },
             STATE_TYPE_NAME
@@ -230,6 +304,25 @@ mod tests {
         assert_eq!(
             unsafe { <TorqueSample as iceoryx2::prelude::ZeroCopySend>::type_name() },
             TORQUE_TYPE_NAME
+        );
+    }
+
+    #[test]
+    fn samples_carry_their_joint_count_and_a_mismatch_names_both() {
+        let s = StateSample::new(3, 0.003, &[1.0; 7], &[2.0; 7], 0);
+        assert_eq!(s.joints, 7);
+        assert_eq!(s.positions(), &[1.0; 7]);
+        assert_eq!(s.q[7], 0.0);
+        assert!(s.check("this controller", Some(7)).is_ok());
+        let e = s.check("this controller", Some(6)).unwrap_err().to_string();
+        assert!(e.contains("7 joints") && e.contains("6 joints"), "{e}");
+        let t = TorqueSample::answer(3, &[0.5; 6], 10);
+        assert_eq!(t.torques(), &[0.5; 6]);
+        let bad = TorqueSample { joints: 99, ..t };
+        assert_eq!(
+            bad.torques().len(),
+            MAX_JOINTS,
+            "a bad count never reads past the array"
         );
     }
 
