@@ -38,14 +38,16 @@ fn lockstep_pair_is_bit_identical_to_the_offline_run() {
     iso.assert_clean();
 }
 
-/// The scenario's command delay is the controller's (a `Delayed` wrapper in
-/// armhil-controller), so a delayed scenario over the wire is the offline run of it.
-#[test]
-fn a_delayed_controller_over_the_wire_is_the_offline_delayed_run() {
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let iso = Isolation::new("delay1");
-    let scenario = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("configs/scenarios/ctc_ideal_delay1.toml");
+/// `configs/scenarios/<file>`.
+fn shipped(file: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("configs/scenarios")
+        .join(file)
+}
+
+/// Plant and armhil-controller of `scenario` in lockstep over the wire; returns the plant's
+/// stderr after checking that its recording is `armhil sim` of the scenario, bit for bit.
+fn lockstep_equals_sim(iso: &Isolation, scenario: &std::path::Path, label: &str) -> String {
     let scenario_arg = scenario.to_str().unwrap();
     let plant = iso.plant(&[scenario_arg, "--mode", "lockstep"]);
     let controller = iso.controller(&[scenario_arg, "--mode", "lockstep"]);
@@ -53,16 +55,29 @@ fn a_delayed_controller_over_the_wire_is_the_offline_delayed_run() {
     let p = finish(plant, LIMIT);
     assert!(p.status.success(), "plant: {}", stderr(&p));
     assert!(c.status.success(), "controller: {}", stderr(&c));
-    assert!(
-        !stderr(&p).contains("delay_samples"),
-        "the plant no longer warns that the delay is ignored: {}",
-        stderr(&p)
-    );
     assert_bit_identical_to_sim_of(
-        Some(&scenario),
+        Some(scenario),
         &iso.out.join("trajectory.csv"),
         &iso.out.join("sim"),
+        label,
+    );
+    stderr(&p)
+}
+
+/// The scenario's command delay is the controller's (a `Delayed` wrapper in
+/// armhil-controller), so a delayed scenario over the wire is the offline run of it.
+#[test]
+fn a_delayed_controller_over_the_wire_is_the_offline_delayed_run() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("delay1");
+    let plant_stderr = lockstep_equals_sim(
+        &iso,
+        &shipped("ctc_ideal_delay1.toml"),
         "delayed armhil-controller",
+    );
+    assert!(
+        !plant_stderr.contains("delay_samples"),
+        "the plant no longer warns that the delay is ignored: {plant_stderr}"
     );
     iso.assert_clean();
 }
@@ -72,23 +87,13 @@ fn a_delayed_controller_over_the_wire_is_the_offline_delayed_run() {
 fn a_seven_joint_arm_over_the_wire_is_its_offline_run() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let iso = Isolation::new("panda");
-    let scenario = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("configs/scenarios/panda_ctc_friction.toml");
-    let scenario_arg = scenario.to_str().unwrap();
-    let plant = iso.plant(&[scenario_arg, "--mode", "lockstep"]);
-    let controller = iso.controller(&[scenario_arg, "--mode", "lockstep"]);
-    let c = finish(controller, LIMIT);
-    let p = finish(plant, LIMIT);
-    assert!(p.status.success(), "plant: {}", stderr(&p));
-    assert!(c.status.success(), "controller: {}", stderr(&c));
-    let csv = read_trajectory_csv(&iso.out.join("trajectory.csv")).unwrap();
-    assert!(csv.column("q7").is_some() && csv.column("q8").is_none());
-    assert_bit_identical_to_sim_of(
-        Some(&scenario),
-        &iso.out.join("trajectory.csv"),
-        &iso.out.join("sim"),
+    lockstep_equals_sim(
+        &iso,
+        &shipped("panda_ctc_friction.toml"),
         "panda over the wire",
     );
+    let csv = read_trajectory_csv(&iso.out.join("trajectory.csv")).unwrap();
+    assert!(csv.column("q7").is_some() && csv.column("q8").is_none());
     iso.assert_clean();
 }
 
@@ -98,8 +103,7 @@ fn a_seven_joint_arm_over_the_wire_is_its_offline_run() {
 fn a_controller_for_another_arm_is_refused_with_both_joint_counts() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let iso = Isolation::new("joints");
-    let panda = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("configs/scenarios/panda_ctc_friction.toml");
+    let panda = shipped("panda_ctc_friction.toml");
     let plant = iso.plant(&[panda.to_str().unwrap(), "--mode", "lockstep"]);
     let controller = iso.controller(&["--mode", "lockstep"]); // the IRB 120's six joints
     let c = finish(controller, LIMIT);
