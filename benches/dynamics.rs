@@ -1,7 +1,7 @@
-//! Rigid-body dynamics of the IRB 120 (criterion). The fixture builds the model, the
+//! Rigid-body dynamics of the IRB 120 (6 joints, D-H table) and the Franka Emika Panda (7
+//! joints, configs/robots/panda/panda.urdf), criterion. The fixture builds the model, the
 //! workspace and 64 random states outside the timed loop; each iteration is one call on the
-//! next state. Pinocchio 4.1 C++ (-O3) on this machine kind, ns per call, for comparison:
-//! rnea 845, crba 477, aba 1840, gravity 526, forward kinematics 258.
+//! next state. Pinocchio's figures for the same models are in benches/README.md.
 
 use std::hint::black_box;
 
@@ -11,19 +11,19 @@ use armhil::config;
 use armhil::dynamics::{self, euler_lagrange, JointVector, Workspace};
 use armhil::rng::Rng;
 
-struct Fixture {
-    model: armhil::model::RobotModel<6>,
-    ws: Workspace<6>,
-    states: Vec<[JointVector<6>; 3]>,
+struct Fixture<const N: usize> {
+    model: armhil::model::RobotModel<N>,
+    ws: Workspace<N>,
+    states: Vec<[JointVector<N>; 3]>,
     next: usize,
 }
 
-impl Fixture {
-    fn new() -> Self {
-        let model = config::load_model::<6>(&config::irb120_config_path()).expect("irb120 config");
+impl<const N: usize> Fixture<N> {
+    fn new(path: &std::path::Path) -> Self {
+        let model = config::load_model::<N>(path).expect("robot loads");
         let ws = Workspace::new(&model);
         let mut rng = Rng::new(120);
-        let mut v = |s: f64| JointVector::<6>::from_fn(|_, _| rng.uniform(-s, s));
+        let mut v = |s: f64| JointVector::<N>::from_fn(|_, _| rng.uniform(-s, s));
         let states = (0..64)
             .map(|_| [v(std::f64::consts::PI), v(3.0), v(10.0)])
             .collect();
@@ -35,15 +35,23 @@ impl Fixture {
         }
     }
 
-    fn state(&mut self) -> [JointVector<6>; 3] {
+    fn state(&mut self) -> [JointVector<N>; 3] {
         self.next = (self.next + 1) % self.states.len();
         self.states[self.next]
     }
 }
 
 fn benches(c: &mut Criterion) {
-    let mut group = c.benchmark_group("irb120");
-    let mut f = Fixture::new();
+    robot::<6>(c, "irb120", &config::irb120_config_path());
+    let panda =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/robots/panda/panda.urdf");
+    robot::<7>(c, "panda", &panda);
+}
+
+/// Every algorithm on one robot.
+fn robot<const N: usize>(c: &mut Criterion, name: &str, path: &std::path::Path) {
+    let mut group = c.benchmark_group(name);
+    let mut f = Fixture::<N>::new(path);
     group.bench_function("rnea", |b| {
         b.iter(|| {
             let [q, qd, qdd] = f.state();

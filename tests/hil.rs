@@ -183,11 +183,26 @@ fn realtime_run_completes_with_a_report() {
     assert_eq!(csv.columns.last().unwrap(), "faulted");
     // The arm tracks: joint 1's error is the offline figure (0.144 rad) when every torque
     // arrives in time, and grows a little when misses hold torques on a loaded machine (the
-    // lockstep test checks the exact match).
+    // lockstep test checks the exact match). The one thing the test does not control is the
+    // host: a VM stall of 20 ms or more is 20 misses in a row, and the plant brakes (as it
+    // must); then the report has to say so, and the tracking figure means nothing.
     let e1 = report["plant"]["max_abs_error_after_0p5s_rad"][0]
         .as_f64()
         .unwrap();
-    assert!(e1 > 0.134 && e1 < 0.5, "joint 1 max |e| {e1}: {report}");
+    if report["faults_entered"] == 0 {
+        assert!(e1 > 0.134 && e1 < 0.5, "joint 1 max |e| {e1}: {report}");
+    } else {
+        let max_misses = 20;
+        assert!(
+            report["missed"].as_u64().unwrap() >= max_misses,
+            "a fault needs {max_misses} misses in a row: {report}"
+        );
+        assert_eq!(report["verdict"], "FAIL", "{report}");
+        assert!(
+            report["failures"].to_string().contains("braked"),
+            "{report}"
+        );
+    }
     iso.assert_clean();
 }
 
@@ -222,9 +237,13 @@ fn killed_controller_faults_the_plant_safely_and_a_restarted_one_reconnects() {
     let faulted = csv.column("faulted").unwrap();
     let braked: Vec<&Vec<f64>> = csv.rows.iter().filter(|r| r[faulted] == 1.0).collect();
     assert!(braked.len() > 100, "{} braked ticks", braked.len());
+    // The period after a braked tick starts at rest (a second fault, after a host stall,
+    // starts from a moving arm: only rows that follow a braked row are at rest).
     let qd1 = csv.column("qd1").unwrap();
-    for pair in braked.windows(2).skip(1) {
-        assert_eq!(pair[1][qd1], 0.0, "braked joint moved");
+    for (k, pair) in csv.rows.windows(2).enumerate() {
+        if pair[0][faulted] == 1.0 {
+            assert_eq!(pair[1][qd1], 0.0, "braked joint moved (row {})", k + 1);
+        }
     }
     // After the restart it tracks again: the braked stretch ends, and most of the last
     // second is controlled (a host stall of the VM may brake a few ticks there too).
