@@ -27,6 +27,7 @@ impl Placement {
     };
 
     /// Builds a placement from its rotation and translation.
+    #[inline]
     pub fn new(rotation: Matrix3<f64>, translation: Vector3<f64>) -> Self {
         Self {
             rotation,
