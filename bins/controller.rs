@@ -29,7 +29,7 @@ fn main() -> ExitCode {
         Ok(x) => x,
         Err(code) => return code,
     };
-    armhil::with_dof!(loaded.robot.dof(), N => run::<N>(&cli, loaded), else ExitCode::from(exit::BAD_INPUT))
+    armhil::with_dof!(loaded.robot.dof(), N => run::<N>(&cli, loaded), else loaded.unsupported_dof("armhil-controller"))
 }
 
 /// The controller of an `N`-joint arm.

@@ -40,7 +40,7 @@ fn main() -> ExitCode {
         Ok(x) => x,
         Err(code) => return code,
     };
-    armhil::with_dof!(loaded.robot.dof(), N => run::<N>(&cli, loaded), else ExitCode::from(exit::BAD_INPUT))
+    armhil::with_dof!(loaded.robot.dof(), N => run::<N>(&cli, loaded), else loaded.unsupported_dof("armhil-plant"))
 }
 
 /// The plant of an `N`-joint arm.

@@ -37,6 +37,7 @@ pub fn run(scenario_path: Option<&Path>, out: Option<&Path>, plots: bool) -> Exi
 /// What one simulated model leaves behind: its CSV, as it goes, its summary, and a
 /// decimated copy of its rows for the plots.
 struct Track<const N: usize> {
+    path: PathBuf,
     csv: TrajectoryCsvWriter,
     summary: SummaryAccumulator<N>,
     plotted: Vec<Row<N>>,
@@ -45,18 +46,25 @@ struct Track<const N: usize> {
 impl<const N: usize> Track<N> {
     fn create(path: &Path, comment: &str, with_reference: bool) -> std::io::Result<Self> {
         Ok(Track {
+            path: path.to_path_buf(),
             csv: TrajectoryCsvWriter::create::<N>(path, comment, with_reference)?,
             summary: SummaryAccumulator::new(),
             plotted: Vec::new(),
         })
     }
 
-    fn add(&mut self, k: usize, row: &Row<N>, plot_every: usize) -> std::io::Result<()> {
+    /// Adds a row; a write error comes with the CSV's path.
+    fn add(
+        &mut self,
+        k: usize,
+        row: &Row<N>,
+        plot_every: usize,
+    ) -> Result<(), (PathBuf, std::io::Error)> {
         self.summary.add(row);
         if k.is_multiple_of(plot_every) {
             self.plotted.push(*row);
         }
-        self.csv.write(row)
+        self.csv.write(row).map_err(|e| (self.path.clone(), e))
     }
 
     /// Closes the CSV; the summary and the plotted rows of the run.
@@ -128,16 +136,7 @@ fn run_for<const N: usize>(
     let mut plant_run = sim::SimLoop::new(&mut plant, &mut controller, &settings);
     let streamed = match stream(&mut plant_run, &mut track, ideal.as_mut(), plot_every) {
         Ok(s) => s,
-        Err((path, e)) => {
-            return io_failure(
-                if path == Side::Plant {
-                    &csv
-                } else {
-                    &ideal_csv
-                },
-                e,
-            )
-        }
+        Err((path, e)) => return io_failure(&path, e),
     };
     let (plant_summary, record) = match track.finish(&plant_run) {
         Ok(x) => x,
@@ -190,13 +189,6 @@ fn run_for<const N: usize>(
     diverged_exit(&summary).unwrap_or(ExitCode::SUCCESS)
 }
 
-/// Which run's CSV failed.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Side {
-    Plant,
-    Ideal,
-}
-
 /// Runs the plant (and its ideal twin, period by period beside it) to the end, streaming
 /// both CSVs, with a progress line every 0.25 s. Returns the largest |q_plant - q_ideal| per
 /// joint (rad) and the plant's wall time (s).
@@ -205,7 +197,7 @@ fn stream<const N: usize>(
     track: &mut Track<N>,
     mut ideal: Option<&mut (Track<N>, sim::SimLoop<N>)>,
     plot_every: usize,
-) -> Result<([f64; N], f64), (Side, std::io::Error)> {
+) -> Result<([f64; N], f64), (PathBuf, std::io::Error)> {
     let mut max_abs_diff = [0.0_f64; N];
     let mut last_print = Instant::now();
     let mut plant_wall = std::time::Duration::ZERO;
@@ -217,17 +209,13 @@ fn stream<const N: usize>(
             break;
         };
         plant_wall += started.elapsed();
-        track
-            .add(k, &row, plot_every)
-            .map_err(|e| (Side::Plant, e))?;
+        track.add(k, &row, plot_every)?;
         if let Some((ideal_track, ideal_run)) = ideal.as_deref_mut() {
             let ideal_row = ideal_run.next_row().expect("the twin has as many periods");
             for i in 0..N {
                 max_abs_diff[i] = max_abs_diff[i].max((row.q[i] - ideal_row.q[i]).abs());
             }
-            ideal_track
-                .add(k, &ideal_row, plot_every)
-                .map_err(|e| (Side::Ideal, e))?;
+            ideal_track.add(k, &ideal_row, plot_every)?;
         }
         if k % 100 == 99 && last_print.elapsed().as_secs_f64() >= 0.25 {
             armhil::note!("  t = {:.2} / {duration:.2} s", row.t);

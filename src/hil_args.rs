@@ -214,6 +214,18 @@ impl Loaded {
             .map_err(|e| bad_input(tool, &e))?;
         Ok((self.scenario, setup))
     }
+
+    /// The exit for a joint count [`crate::with_dof!`] has no code for (load refuses it
+    /// first; this keeps the message if that ever changes).
+    pub fn unsupported_dof(&self, tool: &str) -> std::process::ExitCode {
+        let what = format!(
+            "{}: {} joints (armhil handles 1 to {})",
+            self.origin.display(),
+            self.robot.dof(),
+            crate::dispatch::MAX_DOF
+        );
+        bad_input(tool, &what)
+    }
 }
 
 fn bad_input(tool: &str, e: &dyn std::fmt::Display) -> std::process::ExitCode {
