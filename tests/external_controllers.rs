@@ -196,42 +196,134 @@ fn run_python(iso: &Isolation, code: &str, extra: &[&str]) -> std::process::Outp
     out
 }
 
+/// A raw iceoryx2 peer (the wheel, no armhil module) that creates `armhil/PREFIX/state` with
+/// the payload and settings of `creation` (Python: `SERVICE` is the builder, `w` is
+/// armhil.wire) and holds it until killed; returns once the service exists.
+struct Squatter {
+    process: std::process::Child,
+    dir: PathBuf,
+}
+
+impl Squatter {
+    fn start(iso: &Isolation, tag: &str, creation: &str) -> Squatter {
+        let dir = tempdir(tag);
+        let script = dir.join("squat.py");
+        std::fs::write(
+            &script,
+            format!(
+                r#"
+import ctypes, sys, time
+import iceoryx2 as iox
+import armhil.wire as w
+config = iox.config.default()
+config.global_cfg.prefix = iox.FileName.new(sys.argv[2])
+node = iox.NodeBuilder.new().config(config).create(iox.ServiceType.Ipc)
+SERVICE = node.service_builder(iox.ServiceName.new(f"armhil/{{sys.argv[1]}}/state"))
+service = {creation}
+print("created", flush=True)
+time.sleep(60)
+"#
+            ),
+        )
+        .unwrap();
+        let mut process = python(&script, &[&iso.prefix, &iso.domain])
+            .stdout(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut line = String::new();
+        std::io::BufRead::read_line(
+            &mut std::io::BufReader::new(process.stdout.as_mut().unwrap()),
+            &mut line,
+        )
+        .unwrap();
+        assert_eq!(line.trim(), "created", "the squatter did not start");
+        Squatter { process, dir }
+    }
+}
+
+impl Drop for Squatter {
+    fn drop(&mut self) {
+        let _ = self.process.kill();
+        let _ = self.process.wait();
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
 #[test]
-fn python_peer_with_wrong_type_name_or_size_gets_a_clear_error() {
+fn python_client_refuses_a_peer_with_a_wrong_type_name_or_size() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let iso = Isolation::new("extpywrong");
-    let mut plant = iso.plant(&["--require", "0"]);
-    std::thread::sleep(Duration::from_millis(500)); // the plant creates the v1 services
-    for kind in ["name", "size"] {
+    for (kind, payload) in [
+        // the v1 name on the v2 layout, and the v2 name on a longer layout
+        (
+            "name",
+            "(w.StateSample,), {'type_name': staticmethod(lambda: 'armhil.StateSample.v1')}",
+        ),
+        (
+            "size",
+            "(w.StateSample,), {'_fields_': [('extra', ctypes.c_double)]}",
+        ),
+    ] {
+        let iso = Isolation::new(&format!("extpywrong{kind}"));
+        let squatter = Squatter::start(
+            &iso,
+            &format!("wrong{kind}"),
+            &format!("SERVICE.publish_subscribe(type('Wrong', {payload})).create()"),
+        );
         let out = run_python(
             &iso,
             r#"
-import ctypes, sys
-import armhil.wire as w
+import sys
 from armhil import ArmhilError, Client
-kind = sys.argv[3]
-class Wrong(w.StateSample):
-    if kind == "size":
-        _fields_ = [("extra", ctypes.c_double)]
-    @staticmethod
-    def type_name():
-        return "armhil.StateSample.v0" if kind == "name" else "armhil.StateSample.v1"
-w.StateSample = Wrong
 try:
     Client(sys.argv[1], sys.argv[2])
 except ArmhilError as e:
-    print(e)
+    print(e.code, e)
     sys.exit(0)
 sys.exit(1)
 "#,
-            &[kind],
+            &[],
         );
+        drop(squatter);
         let text = String::from_utf8_lossy(&out.stdout);
         assert!(out.status.success(), "{kind}: {text}{}", stderr(&out));
-        assert!(text.contains("incompatible payload"), "{kind}: {text}");
+        assert!(
+            text.starts_with("-2 ") // ARMHIL_E_INCOMPATIBLE
+                && text.contains("incompatible payload")
+                && text.contains("armhil.StateSample.v2, 296 bytes"),
+            "{kind}: {text}"
+        );
+        iso.assert_clean();
     }
-    let _ = plant.kill();
-    let _ = plant.wait();
+}
+
+#[test]
+fn a_second_python_controller_on_a_prefix_is_refused() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("extpysecond");
+    let out = run_python(
+        &iso,
+        r#"
+import sys
+from armhil import ArmhilError, Client
+first = Client(sys.argv[1], sys.argv[2])
+try:
+    Client(sys.argv[1], sys.argv[2])
+except ArmhilError as e:
+    print(e.code, e)
+first.close()
+with Client(sys.argv[1], sys.argv[2]):  # the prefix is free again
+    print("reconnected")
+"#,
+        &[],
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}{}", stderr(&out));
+    assert!(
+        text.starts_with("-4 ") // ARMHIL_E_SECOND_CONTROLLER
+            && text.contains("another controller is already connected on prefix")
+            && text.trim_end().ends_with("reconnected"),
+        "{text}"
+    );
     iso.assert_clean();
 }
 
@@ -241,38 +333,13 @@ fn a_peer_that_created_the_services_with_other_settings_is_named_by_the_plant() 
     let iso = Isolation::new("extsettings");
     // A raw iceoryx2 peer creates the state service with a buffer of 2 (the wire says 4) and
     // holds it while the plant starts.
-    let dir = tempdir("settings");
-    let script = dir.join("squat.py");
-    std::fs::write(
-        &script,
-        r#"
-import sys, time
-import iceoryx2 as iox
-import armhil.wire as w
-config = iox.config.default()
-config.global_cfg.prefix = iox.FileName.new(sys.argv[2])
-node = iox.NodeBuilder.new().config(config).create(iox.ServiceType.Ipc)
-service = (node.service_builder(iox.ServiceName.new(f"armhil/{sys.argv[1]}/state"))
-           .publish_subscribe(w.StateSample).subscriber_max_buffer_size(2).create())
-print("created", flush=True)
-time.sleep(float(sys.argv[3]))
-"#,
-    )
-    .unwrap();
-    let mut peer = python(&script, &[&iso.prefix, &iso.domain, "20"])
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut line = String::new();
-    std::io::BufRead::read_line(
-        &mut std::io::BufReader::new(peer.stdout.as_mut().unwrap()),
-        &mut line,
-    )
-    .unwrap();
-    assert_eq!(line.trim(), "created");
+    let squatter = Squatter::start(
+        &iso,
+        "settings",
+        "SERVICE.publish_subscribe(w.StateSample).subscriber_max_buffer_size(2).create()",
+    );
     let p = finish(iso.plant(&["--require", "0"]), LIMIT);
-    let _ = peer.kill();
-    let _ = peer.wait();
+    drop(squatter);
     let text = stderr(&p);
     assert_eq!(p.status.code(), Some(2), "{text}");
     assert!(
@@ -281,6 +348,58 @@ time.sleep(float(sys.argv[3]))
         ) && text.contains("docs/wire.md"),
         "{text}"
     );
-    let _ = std::fs::remove_dir_all(dir);
     iso.assert_clean();
+}
+
+/// `pip install ./python` into a fresh venv that has no iceoryx2 wheel: the module is a layer
+/// over libarmhil.so, found in `target/release` below the current folder (no ARMHIL_LIB, no
+/// PYTHONPATH), and the paper's tracker written with it is the built-in controller bit for bit.
+#[test]
+fn pip_installed_module_needs_only_libarmhil() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let scratch = tempdir("pipinstall");
+    let python =
+        common::python::create_venv(&scratch.join("venv"), &[repo().join("python").as_os_str()]);
+    let ok = |cmd: &mut Command, what: &str| {
+        let out = cmd.output().unwrap();
+        assert!(out.status.success(), "{what}: {}", stderr(&out));
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    // A user's folder with the build beside it (as the repository has it).
+    let cwd = scratch.join("work");
+    std::fs::create_dir_all(&cwd).unwrap();
+    std::os::unix::fs::symlink(target_dir().parent().unwrap(), cwd.join("target")).unwrap();
+    let installed = |cmd: &mut Command| {
+        cmd.current_dir(&cwd)
+            .env_remove("ARMHIL_LIB")
+            .env_remove("PYTHONPATH");
+    };
+    let mut probe = Command::new(&python);
+    probe.args([
+        "-c",
+        "import importlib.util, armhil\n\
+         print(armhil.__file__)\n\
+         print(importlib.util.find_spec('iceoryx2') is None)\n\
+         print(armhil.Model().dof)",
+    ]);
+    installed(&mut probe);
+    let probe = ok(&mut probe, "import armhil");
+    let lines: Vec<&str> = probe.lines().collect();
+    assert!(lines[0].contains("site-packages"), "{probe}");
+    assert_eq!(
+        lines[1..],
+        ["True", "6"],
+        "no iceoryx2 wheel; IRB 120 model"
+    );
+    let iso = Isolation::new("extpip");
+    let mut controller = Command::new(&python);
+    controller
+        .arg(repo().join("examples/python/ctc_controller.py"))
+        .args([&iso.prefix, &iso.domain]);
+    installed(&mut controller);
+    let report = against_plant(&iso, "lockstep", controller);
+    assert_eq!(report["ticks"], 2001);
+    assert_bit_identical_to_sim(&iso.out.join("trajectory.csv"), &iso.out.join("sim"), "pip");
+    iso.assert_clean();
+    let _ = std::fs::remove_dir_all(scratch);
 }

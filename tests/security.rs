@@ -5,7 +5,7 @@ mod common;
 
 use std::os::unix::fs::PermissionsExt;
 use std::os::unix::process::CommandExt;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::Duration;
 
@@ -90,6 +90,32 @@ fn another_user_can_neither_block_nor_join_a_domain() {
     assert_eq!(c.status.code(), Some(2), "{text}");
     assert!(
         text.contains("permission denied")
+            && text.contains("belongs to user root")
+            && text.contains("domain of your own"),
+        "{text}"
+    );
+    // The Python client says the same: it is libarmhil's code.
+    let mut python = Command::new("python3"); // no wheel needed
+    python
+        .args([
+            "-c",
+            "import sys\nfrom armhil import Client\nClient(sys.argv[1], sys.argv[2])",
+            &iso.prefix,
+            &iso.domain,
+        ])
+        .env(
+            "PYTHONPATH",
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("python"),
+        )
+        .env(
+            "ARMHIL_LIB",
+            Path::new(env!("CARGO_BIN_EXE_armhil-controller")).with_file_name("libarmhil.so"),
+        );
+    let py = as_nobody(python);
+    let text = stderr(&py);
+    assert!(
+        !py.status.success()
+            && text.contains("ArmhilError")
             && text.contains("belongs to user root")
             && text.contains("domain of your own"),
         "{text}"

@@ -2,7 +2,8 @@
 """Computed-torque controller (Truc & Lam 2020, eq. 22) in Python against a running
 armhil-plant: tau = M(q)(qdd_d + Kd e_dot + Kp e) + C qd + g, tracking eq. 24.
 
-Usage: PYTHONPATH=python python3 examples/python/ctc_controller.py [PREFIX] [DOMAIN]
+Usage: python3 examples/python/ctc_controller.py [PREFIX] [DOMAIN]
+(after `pip install ./python`, or with PYTHONPATH=python)
 Start it before or after the plant: it waits for the plant, and exits when the plant ends the
 run (STOPPING) or its process is gone.
 """

@@ -1,9 +1,10 @@
-"""armhil for Python: write a controller for a running armhil-plant.
+"""armhil for Python: write a controller for a running armhil-plant (a thin layer over
+libarmhil.so; see python/README.md for where it is found).
 
     from armhil import Client
     with Client("default") as c:
         while (s := c.wait_state()) is not None:  # None: the plant is gone
-            c.send_torque(s.seq, my_law(s.sim_time_s, s.q, s.qd))
+            c.send_torque(s.seq, my_law(s.sim_time_s, s.positions(), s.velocities()))
             if s.flags & FLAG_STOPPING:
                 break
 """

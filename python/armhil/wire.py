@@ -1,5 +1,5 @@
-"""The armhil wire, ABI v2 (src/wire/mod.rs, docs/wire.md): ctypes mirrors of the samples
-and the one settings spec every peer must use."""
+"""The armhil wire, ABI v2 (src/wire/mod.rs, docs/wire.md): ctypes mirrors of the samples,
+laid out as include/armhil.h's armhil_state and armhil_torque."""
 
 import ctypes
 
@@ -12,20 +12,6 @@ FLAG_FAULTED = 2
 FLAG_STOPPING = 4
 FLAG_LOCKSTEP = 8
 FLAG_HANDSHAKE = 16
-
-EVENT_SAMPLE_READY = 1
-EVENT_PEER_DEAD = 2
-
-# Whoever creates a service fixes these; every peer must ask for exactly these.
-SUBSCRIBER_BUFFER = 4
-HISTORY = 0
-MAX_STATE_PUBLISHERS = 1
-MAX_TORQUE_PUBLISHERS = 1
-MAX_SUBSCRIBERS = 4
-MAX_EVENT_PORTS = 4
-MAX_NODES = 8
-
-DEFAULT_DOMAIN = "iox2_"
 
 
 class StateSample(ctypes.Structure):
@@ -76,20 +62,3 @@ class TorqueSample(ctypes.Structure):
 
 
 assert ctypes.sizeof(StateSample) == 296 and ctypes.sizeof(TorqueSample) == 168
-
-
-def service_names(prefix: str) -> dict:
-    return {
-        "state": f"armhil/{prefix}/state",
-        "state_ready": f"armhil/{prefix}/state_ready",
-        "torque": f"armhil/{prefix}/torque",
-        "torque_ready": f"armhil/{prefix}/torque_ready",
-    }
-
-
-def plant_node_name(prefix: str) -> str:
-    return f"armhil-plant.{prefix}"
-
-
-def controller_node_name(prefix: str) -> str:
-    return f"armhil-controller.{prefix}"

@@ -3,6 +3,7 @@
 //! first (under a file lock, so parallel test binaries make it once) and remade when the
 //! requirements change. Nothing is installed into the machine's own Python.
 
+use std::ffi::OsStr;
 use std::fs::{self, File};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -33,6 +34,31 @@ fn run(cmd: &mut Command, what: &str) {
     );
 }
 
+/// A new virtual environment at `root` (cleared if it exists) with `pip install ARGS...`;
+/// returns its interpreter.
+pub fn create_venv(root: &Path, install: &[&OsStr]) -> PathBuf {
+    run(
+        Command::new("python3")
+            .args(["-m", "venv", "--clear"])
+            .arg(root),
+        "python3 -m venv",
+    );
+    let python = root.join("bin/python3");
+    run(
+        Command::new(&python)
+            .args([
+                "-m",
+                "pip",
+                "install",
+                "--quiet",
+                "--disable-pip-version-check",
+            ])
+            .args(install),
+        &format!("pip install {install:?}"),
+    );
+    python
+}
+
 fn make_venv() -> PathBuf {
     let root = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("pyenv");
     let requirements = repo().join("tests/requirements.txt");
@@ -45,25 +71,7 @@ fn make_venv() -> PathBuf {
     if fs::read_to_string(&stamp).ok().as_deref() == Some(wanted.as_str()) && python.exists() {
         return python;
     }
-    run(
-        Command::new("python3")
-            .args(["-m", "venv", "--clear"])
-            .arg(&root),
-        "python3 -m venv",
-    );
-    run(
-        Command::new(&python)
-            .args([
-                "-m",
-                "pip",
-                "install",
-                "--quiet",
-                "--disable-pip-version-check",
-                "-r",
-            ])
-            .arg(&requirements),
-        "pip install -r tests/requirements.txt",
-    );
+    create_venv(&root, &[OsStr::new("-r"), requirements.as_os_str()]);
     fs::write(&stamp, wanted).unwrap();
     python
 }
