@@ -34,6 +34,8 @@ enum Command {
         /// out/<scenario>-hil/latest pointing to the newest complete run.
         #[arg(long)]
         out: Option<PathBuf>,
+        #[command(flatten)]
+        live: hil_args::LiveArgs,
     },
     /// Simulate a scenario offline (plant and controller in one process, as fast as possible)
     /// and write trajectory.csv, summary.json and PNG plots.
@@ -87,7 +89,7 @@ fn main() -> ExitCode {
                 tip,
             },
         ),
-        Command::Run { hil, out } => run_command::run(&hil, out.as_deref()),
+        Command::Run { hil, out, live } => run_command::run(&hil, out.as_deref(), &live),
         Command::Sim {
             scenario,
             out,

@@ -18,7 +18,8 @@ use hil_args::{exit, HilArgs};
     version,
     after_help = "The plant's own options: --out DIR (a new or empty folder for trajectory.csv, \
 report.json, *.hgrm and latency.png; default a new out/<scenario>-hil/<run id>/), --mode realtime|lockstep (lockstep waits for every \
-torque and is bit-identical to `armhil sim`), --duration S (simulated seconds).\n\n\
+torque and is bit-identical to `armhil sim`), --duration S (simulated seconds), --live [ADDR] \
+(stream the run to Foxglove; run.mcap is written either way, see docs/visualize.md).\n\n\
 Exit codes: 0 PASS (deadlines met, plant sane, recording complete), 1 FAIL (compliance below \
 --require, bad torques, braked ticks, interrupted, recording failed), 2 bad input, 3 no \
 controller came, 4 the plant diverged.\n\n\
@@ -31,6 +32,8 @@ struct Cli {
     /// out/<scenario>-hil/latest pointing to the newest complete run.
     #[arg(long)]
     out: Option<PathBuf>,
+    #[command(flatten)]
+    live: hil_args::LiveArgs,
 }
 
 fn main() -> ExitCode {
@@ -56,6 +59,7 @@ fn run<const N: usize>(cli: &Cli, loaded: hil_args::Loaded) -> ExitCode {
         out_parent: hil_args::default_out_parent(&scenario),
         hil: scenario.hil.clone(),
         run_token: cli.hil.run_token,
+        live: cli.live.options(),
     };
     armhil::note!(
         "armhil-plant: {} on prefix {:?}, {:?}, {} s; waiting for a controller",

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitCode, ExitStatus};
 use std::time::Duration;
 
-use armhil::hil_args::{exit, HilArgs};
+use armhil::hil_args::{exit, HilArgs, LiveArgs};
 
 fn sibling(name: &str) -> PathBuf {
     let exe = std::env::current_exe().unwrap_or_else(|_| PathBuf::from(name));
@@ -99,7 +99,7 @@ fn paired(hil: &HilArgs) -> HilArgs {
     hil
 }
 
-pub fn run(hil: &HilArgs, out: Option<&Path>) -> ExitCode {
+pub fn run(hil: &HilArgs, out: Option<&Path>, live: &LiveArgs) -> ExitCode {
     let hil = &paired(hil);
     // Validate here first: a bad scenario is reported once, not by both children.
     let scenario = match hil.load() {
@@ -130,6 +130,7 @@ pub fn run(hil: &HilArgs, out: Option<&Path>) -> ExitCode {
     }
     armhil::timing::install_stop_handler();
     let mut plant_args = hil.to_args();
+    plant_args.extend(live.child_args().into_iter().map(Into::into));
     if let Some(out) = out {
         plant_args.extend(["--out".into(), out.into()]);
     }

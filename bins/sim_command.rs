@@ -11,6 +11,7 @@ use armhil::record::{
 };
 use armhil::scenario::{Scenario, SimSetup};
 use armhil::sim;
+use armhil::view::{RunView, ViewSetup, RUN_MCAP};
 
 /// The plots show at most this many rows per run (every k-th of a longer one); the CSV has
 /// them all, streamed as the run goes.
@@ -34,20 +35,27 @@ pub fn run(scenario_path: Option<&Path>, out: Option<&Path>, plots: bool) -> Exi
     }))
 }
 
-/// What one simulated model leaves behind: its CSV, as it goes, its summary, and a
-/// decimated copy of its rows for the plots.
+/// What one simulated model leaves behind: its CSV (and, for the plant, run.mcap), as it
+/// goes, its summary, and a decimated copy of its rows for the plots.
 struct Track<const N: usize> {
     path: PathBuf,
     csv: TrajectoryCsvWriter,
+    view: Option<RunView<N>>,
     summary: SummaryAccumulator<N>,
     plotted: Vec<Row<N>>,
 }
 
 impl<const N: usize> Track<N> {
-    fn create(path: &Path, comment: &str, with_reference: bool) -> std::io::Result<Self> {
+    fn create(
+        path: &Path,
+        comment: &str,
+        with_reference: bool,
+        view: Option<RunView<N>>,
+    ) -> std::io::Result<Self> {
         Ok(Track {
             path: path.to_path_buf(),
             csv: TrajectoryCsvWriter::create::<N>(path, comment, with_reference)?,
+            view,
             summary: SummaryAccumulator::new(),
             plotted: Vec::new(),
         })
@@ -64,12 +72,18 @@ impl<const N: usize> Track<N> {
         if k.is_multiple_of(plot_every) {
             self.plotted.push(*row);
         }
+        if let Some(view) = &mut self.view {
+            view.tick(row, None);
+        }
         self.csv.write(row).map_err(|e| (self.path.clone(), e))
     }
 
     /// Closes the CSV; the summary and the plotted rows of the run.
     fn finish(self, run: &sim::SimLoop<N>) -> std::io::Result<(RunSummary, RunRecord<N>)> {
         self.csv.finish()?;
+        if let Some(view) = self.view {
+            view.finish().map_err(std::io::Error::other)?;
+        }
         let record = RunRecord {
             rows: self.plotted,
             faults: *run.faults(),
@@ -114,7 +128,23 @@ fn run_for<const N: usize>(
     let plot_every = (settings.steps() + 1).div_ceil(MAX_PLOTTED_ROWS).max(1);
     let csv = out_dir.join("trajectory.csv");
     let ideal_csv = out_dir.join("trajectory_ideal.csv");
-    let mut track = match Track::<N>::create(&csv, &comment, with_reference) {
+    let mcap = out_dir.join(RUN_MCAP);
+    let view = RunView::create(
+        &mcap,
+        settings.period_s,
+        ViewSetup {
+            model: plant.model(),
+            with_reference,
+            with_timing: false,
+            source: None,
+            live: None,
+        },
+    );
+    let view = match view {
+        Ok(v) => v,
+        Err(e) => return io_failure(&mcap, std::io::Error::other(e)),
+    };
+    let mut track = match Track::<N>::create(&csv, &comment, with_reference, Some(view)) {
         Ok(t) => t,
         Err(e) => return io_failure(&csv, e),
     };
@@ -127,6 +157,7 @@ fn run_for<const N: usize>(
             &ideal_csv,
             &format!("{comment} (ideal model)"),
             with_reference,
+            None,
         ) {
             Ok(t) => Some((t, sim::SimLoop::new(p, &mut ideal_controller, &settings))),
             Err(e) => return io_failure(&ideal_csv, e),
@@ -142,7 +173,7 @@ fn run_for<const N: usize>(
         Ok(x) => x,
         Err(e) => return io_failure(&csv, e),
     };
-    let mut written = vec![csv.clone()];
+    let mut written = vec![csv.clone(), mcap.clone()];
     let ideal = match ideal {
         Some((t, run)) => match t.finish(&run) {
             Ok(x) => {

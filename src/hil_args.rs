@@ -50,6 +50,50 @@ pub struct HilArgs {
     pub controller_cpu: Option<usize>,
 }
 
+/// `--live [ADDR]`: the Foxglove WebSocket view of a plant (docs/visualize.md).
+#[derive(clap::Args, Clone, Debug)]
+pub struct LiveArgs {
+    /// Stream the run to Foxglove over WebSocket while it goes (default address
+    /// 127.0.0.1:8765; port 0: any free port, printed at start).
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = crate::view::DEFAULT_LIVE_ADDR)]
+    pub live: Option<std::net::SocketAddr>,
+    /// Joint states, reference and timing sent live per second (events are never decimated).
+    #[arg(long, default_value_t = 100.0, value_parser = positive_rate)]
+    pub live_state_hz: f64,
+    /// Link transforms sent live per second.
+    #[arg(long, default_value_t = 30.0, value_parser = positive_rate)]
+    pub live_tf_hz: f64,
+}
+
+fn positive_rate(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 && v <= 1e6 => Ok(v),
+        _ => Err(format!("{text:?} is not a rate in Hz (0 < rate <= 1e6)")),
+    }
+}
+
+impl LiveArgs {
+    pub fn options(&self) -> Option<crate::view::LiveOptions> {
+        self.live.map(|addr| crate::view::LiveOptions {
+            state_hz: self.live_state_hz,
+            tf_hz: self.live_tf_hz,
+            ..crate::view::LiveOptions::new(addr)
+        })
+    }
+
+    /// The same options for a child `armhil-plant`.
+    pub fn child_args(&self) -> Vec<String> {
+        match self.live {
+            Some(addr) => vec![
+                format!("--live={addr}"),
+                format!("--live-state-hz={}", self.live_state_hz),
+                format!("--live-tf-hz={}", self.live_tf_hz),
+            ],
+            None => Vec::new(),
+        }
+    }
+}
+
 impl HilArgs {
     /// Loads the scenario, applies the overrides, validates the result (an error names the
     /// option when an option set the bad value) and loads its robot.

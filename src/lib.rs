@@ -26,4 +26,5 @@ pub mod scenario;
 pub mod sim;
 pub mod timing;
 pub mod transport;
+pub mod view;
 pub mod wire;

@@ -36,6 +36,10 @@ pub enum HilError {
     Mismatch(#[from] crate::wire::WireMismatch),
     #[error(transparent)]
     Output(#[from] crate::record::RunFolderError),
+    #[error(transparent)]
+    View(#[from] crate::view::ViewError),
+    #[error("{0}")]
+    Live(String),
     #[error(
         "interrupted before a controller connected on prefix {prefix:?}: nothing was recorded"
     )]

@@ -9,6 +9,7 @@ use crate::record::{Recorder, Row, RunFolder, SummaryAccumulator, TickRecord};
 use crate::scenario::{HilConfig, HilMode, MissPolicy, PlantSide};
 use crate::timing::{self, monotonic_ns, RtGuard, RtOptions, TickWait};
 use crate::transport::{self, PeerState, PlantEndpoint, TorqueWait};
+use crate::view::{LiveOptions, LiveServer, RunView, ViewSetup, RUN_MCAP};
 use crate::wire::{self, plant_flags, StateSample, WireMismatch};
 
 use super::miss_tracker::{MissEvent, MissTracker};
@@ -27,10 +28,14 @@ pub struct PlantRunOptions {
     pub hil: HilConfig,
     /// Only torques carrying this token count (0: any controller; `armhil run` sets one).
     pub run_token: u32,
+    /// Stream the run to Foxglove while it goes (`--live`).
+    pub live: Option<LiveOptions>,
 }
 
 /// The recording's name in the run folder.
 const TRAJECTORY_CSV: &str = "trajectory.csv";
+/// The files written as `.partial` and renamed when the run completes.
+const RECORDINGS: [&str; 2] = [TRAJECTORY_CSV, RUN_MCAP];
 
 /// Silence after which a lockstep plant asks whether its controller is still there, ns.
 const LOCKSTEP_CHECK_NS: u64 = 200_000_000;
@@ -103,6 +108,10 @@ struct PlantLoop<'a, const N: usize> {
     last_torque: JointVector<N>,
     /// Wall time of the ticks (first to last), s.
     loop_wall_time_s: f64,
+    /// This tick's wake-up lateness, µs (NaN: none measured), for the recording.
+    wake_lateness_us: f64,
+    /// The last plant step's compute time, µs (NaN: none yet), for the recording.
+    step_us: f64,
 }
 
 /// Runs the plant side of a HIL scenario; returns the report (also written to `out_dir`).
@@ -158,10 +167,17 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
                 }
             };
         let with_reference = setup.reference.is_some();
-        let recorder = match Recorder::<N>::start(&csv, &comment, with_reference) {
+        let view = match Self::view(&setup, options, &folder) {
+            Ok(v) => v,
+            Err(e) => {
+                folder.abandon(&RECORDINGS);
+                return Err(e);
+            }
+        };
+        let recorder = match Recorder::<N>::start(&csv, &comment, with_reference, view) {
             Ok(r) => r,
             Err(e) => {
-                folder.abandon(&[TRAJECTORY_CSV]);
+                folder.abandon(&RECORDINGS);
                 return Err(io(&csv)(e));
             }
         };
@@ -191,7 +207,40 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
             summary: SummaryAccumulator::new(),
             last_torque: JointVector::zeros(),
             loop_wall_time_s: 0.0,
+            wake_lateness_us: f64::NAN,
+            step_us: f64::NAN,
         })
+    }
+
+    /// run.mcap (partial until the run completes) and, with `--live`, the started server
+    /// (before the RT settings: its threads must not inherit them).
+    fn view(
+        setup: &PlantSide<N>,
+        options: &PlantRunOptions,
+        folder: &RunFolder,
+    ) -> Result<RunView<N>, HilError> {
+        let live = match &options.live {
+            Some(live) => {
+                let server = LiveServer::start(live.clone()).map_err(HilError::Live)?;
+                crate::note!(
+                    "armhil-plant: live view on ws://{} (Foxglove: open connection, Foxglove WebSocket)",
+                    server.address()
+                );
+                Some(server)
+            }
+            None => None,
+        };
+        Ok(RunView::create(
+            &folder.partial(RUN_MCAP),
+            setup.settings.period_s,
+            ViewSetup {
+                model: setup.plant.model(),
+                with_reference: setup.reference.is_some(),
+                with_timing: true,
+                source: None,
+                live,
+            },
+        )?)
     }
 
     /// Offers a HANDSHAKE state (seq [`wire::HANDSHAKE_SEQ`]) until a controller answers it
@@ -299,7 +348,8 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
             self.counters.missed += 1;
             self.counters.ticks += 1;
             let held = self.last_torque;
-            self.apply(k, &held, true, f64::NAN, true);
+            self.wake_lateness_us = f64::NAN;
+            self.apply(k, &held, true, (f64::NAN, f64::NAN), true);
             k += 1;
         }
         k
@@ -308,9 +358,9 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
     fn wait_for_tick(&mut self, k: u64) -> u64 {
         let deadline = self.clock.tick_deadline(k);
         let woke = timing::wait_until(deadline, self.clock.wait, &timing::stop_requested);
-        self.latency
-            .wake_lateness
-            .record_ns(woke.saturating_sub(deadline));
+        let late_ns = woke.saturating_sub(deadline);
+        self.latency.wake_lateness.record_ns(late_ns);
+        self.wake_lateness_us = late_ns as f64 / 1e3;
         self.catch_up(k, woke)
     }
 
@@ -340,6 +390,7 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
             self.counters.controller_deaths_seen += 1;
         }
         self.counters.ticks += 1;
+        let mut compute_us = f64::NAN;
         let (command, missed, rtt_us) = match wait.sample {
             Some((torque, received)) => {
                 let rtt_ns = received.saturating_sub(published);
@@ -348,6 +399,7 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
                 self.latency
                     .controller_compute
                     .record_ns(torque.compute_time_ns);
+                compute_us = torque.compute_time_ns as f64 / 1e3;
                 if self.misses.answered() == MissEvent::Resumed {
                     self.counters.resumed += 1;
                     crate::note!(
@@ -376,7 +428,8 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
                 (held, true, f64::NAN)
             }
         };
-        self.apply(k, &command, missed, rtt_us, !last);
+        self.apply(k, &command, missed, (rtt_us, compute_us), !last);
+        self.wake_lateness_us = f64::NAN;
         Ok(())
     }
 
@@ -430,22 +483,25 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
         self.endpoint.cleanup_dead_nodes();
     }
 
-    /// Tick k's update: actuate `command` (sanitised, or none while braked), record the tick,
-    /// then, unless it is the run's last, step the plant over the period (timed).
+    /// Tick k's update: actuate `command` (sanitised, or none while braked), record the tick
+    /// with its (round trip, controller compute) µs, then, unless it is the run's last, step
+    /// the plant over the period (timed).
     fn apply(
         &mut self,
         k: u64,
         command: &JointVector<N>,
         missed: bool,
-        round_trip_us: f64,
+        answer_us: (f64, f64),
         step: bool,
     ) {
         let applied = self.actuate(command);
-        self.record_tick(k, &applied, missed, round_trip_us);
+        self.record_tick(k, &applied, missed, answer_us);
         if step {
             let before = monotonic_ns();
             self.advance();
-            self.latency.step_compute.record_ns(monotonic_ns() - before);
+            let step_ns = monotonic_ns() - before;
+            self.latency.step_compute.record_ns(step_ns);
+            self.step_us = step_ns as f64 / 1e3;
         }
     }
 
@@ -460,7 +516,13 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
     }
 
     /// Records tick k: the state at t_k and the torque `applied` over the period.
-    fn record_tick(&mut self, k: u64, applied: &JointVector<N>, missed: bool, round_trip_us: f64) {
+    fn record_tick(
+        &mut self,
+        k: u64,
+        applied: &JointVector<N>,
+        missed: bool,
+        (round_trip_us, controller_compute_us): (f64, f64),
+    ) {
         let faulted = self.misses.faulted();
         if faulted {
             self.counters.faulted_ticks += 1;
@@ -480,6 +542,9 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
             round_trip_us,
             missed,
             faulted,
+            wake_lateness_us: self.wake_lateness_us,
+            controller_compute_us,
+            plant_step_us: self.step_us,
         });
     }
 
@@ -509,7 +574,7 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
     /// No run happened: the header-only recording and the run folder go.
     fn abandon(self) {
         let _ = self.recorder.finish();
-        self.folder.abandon(&[TRAJECTORY_CSV]);
+        self.folder.abandon(&RECORDINGS);
     }
 
     /// Flushes the recording and writes the report (a full disk must not hide it: the report
@@ -534,7 +599,7 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
             self.loop_wall_time_s,
         );
         report.write(&dir, &self.latency);
-        if let Err(e) = self.folder.complete(&[TRAJECTORY_CSV]) {
+        if let Err(e) = self.folder.complete(&RECORDINGS) {
             report.output_error = Some(format!(
                 "{}: cannot complete the run folder: {e}",
                 dir.display()

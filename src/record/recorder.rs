@@ -1,6 +1,7 @@
-//! The run recorder: a thread that writes every tick to CSV, fed by a bounded crossbeam
-//! channel. The 1 kHz loop only `try_send`s: it never blocks on disk; a full channel drops
-//! the row and counts it, and the count is reported.
+//! The run recorder: a thread that writes every tick to CSV and to the run's view (run.mcap,
+//! and the live Foxglove server with `--live`), fed by a bounded crossbeam channel. The 1 kHz
+//! loop only `try_send`s: it never blocks on disk or network; a full channel drops the row and
+//! counts it, and the count is reported.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -9,6 +10,7 @@ use std::thread::JoinHandle;
 use crossbeam_channel::{bounded, Sender, TrySendError};
 
 use super::{column_names, format_row, Row};
+use crate::view::{RunView, TickTiming};
 
 /// Capacity of the channel: 30 s of 1 kHz ticks.
 pub const CHANNEL_CAPACITY: usize = 30_000;
@@ -23,6 +25,25 @@ pub struct TickRecord<const N: usize> {
     pub missed: bool,
     /// The plant was faulted (braked) over this period.
     pub faulted: bool,
+    /// Plant wake-up after the tick's deadline, µs (NaN in lockstep or a slept-through tick).
+    pub wake_lateness_us: f64,
+    /// Compute time the controller reported, µs (NaN on a miss).
+    pub controller_compute_us: f64,
+    /// The plant step that produced this state, µs (NaN for the first tick).
+    pub plant_step_us: f64,
+}
+
+impl<const N: usize> TickRecord<N> {
+    fn timing(&self) -> TickTiming {
+        TickTiming {
+            round_trip_us: self.round_trip_us,
+            wake_lateness_us: self.wake_lateness_us,
+            controller_compute_us: self.controller_compute_us,
+            plant_step_us: self.plant_step_us,
+            missed: self.missed,
+            faulted: self.faulted,
+        }
+    }
 }
 
 /// What the recorder thread did.
@@ -49,8 +70,13 @@ pub const HIL_COLUMNS: [&str; 3] = ["rtt_us", "missed", "faulted"];
 
 impl<const N: usize> Recorder<N> {
     /// Creates `path` and starts the writer thread (the header is written at once, so a file
-    /// that cannot be written fails here, before the run).
-    pub fn start(path: &Path, comment: &str, with_reference: bool) -> std::io::Result<Self> {
+    /// that cannot be written fails here, before the run); every tick also goes to `view`.
+    pub fn start(
+        path: &Path,
+        comment: &str,
+        with_reference: bool,
+        mut view: RunView<N>,
+    ) -> std::io::Result<Self> {
         let file = std::fs::File::create(path)?;
         let mut out = std::io::BufWriter::with_capacity(1 << 20, file);
         writeln!(out, "# {}", comment.replace('\n', " "))?;
@@ -75,15 +101,18 @@ impl<const N: usize> Recorder<N> {
                     );
                     if let Err(e) = writeln!(out, "{line}") {
                         // Stop here: the loop sees a closed channel and counts every later row.
+                        let _ = view.finish();
                         return (written, Some(e));
                     }
+                    view.tick(&tick.row, Some(&tick.timing()));
                     written += 1;
                 }
-                match out
+                let csv = out
                     .into_inner()
                     .map_err(|e| e.into_error())
-                    .and_then(|f| f.sync_all())
-                {
+                    .and_then(|f| f.sync_all());
+                let mcap = view.finish().map_err(std::io::Error::other);
+                match csv.and(mcap) {
                     Ok(()) => (written, None),
                     Err(e) => (written, Some(e)),
                 }

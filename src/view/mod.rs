@@ -1,0 +1,306 @@
+//! What a person looks at while and after a run goes: `run.mcap` beside trajectory.csv with
+//! every tick (Foxglove, PlotJuggler and ROS 2's bag tools open it), and, with `--live`, a
+//! Foxglove WebSocket server streaming the same topics decimated. Fed from the recorder side
+//! of the crossbeam channel (or `armhil sim`'s loop), never from the 1 kHz loop.
+//!
+//! Timestamps are simulated time (`t` of the row, ns), so lockstep and realtime runs line up.
+
+mod cdr;
+mod channels;
+mod live;
+mod scene;
+
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::Path;
+use std::sync::Arc;
+
+use foxglove::messages::{log::Level, FrameTransforms, Log, SceneUpdate};
+use foxglove::{Context, McapAttachment, McapWriterHandle};
+
+use crate::control::TrajectorySample;
+use crate::dynamics::JointVector;
+use crate::model::RobotModel;
+use crate::record::Row;
+
+pub use cdr::{joint_state, string_message, JOINT_STATE_SCHEMA, STRING_SCHEMA};
+pub use channels::topic;
+pub use live::{LiveOptions, LiveServer, DEFAULT_LIVE_ADDR};
+pub use scene::{link_frame, ArmFrames, BASE_FRAME, TOOL_FRAME};
+
+use channels::{at, Channels};
+
+/// The recording's name in the run folder.
+pub const RUN_MCAP: &str = "run.mcap";
+
+/// One HIL period's timing, µs (NaN: not measured this tick), and its flags.
+#[derive(Clone, Copy, Debug)]
+pub struct TickTiming {
+    pub round_trip_us: f64,
+    pub wake_lateness_us: f64,
+    pub controller_compute_us: f64,
+    pub plant_step_us: f64,
+    pub missed: bool,
+    pub faulted: bool,
+}
+
+/// What the view needs to know about a run before its first tick.
+pub struct ViewSetup<'a, const N: usize> {
+    pub model: &'a RobotModel<N>,
+    pub with_reference: bool,
+    /// HIL runs carry per-tick timing; `armhil sim` does not.
+    pub with_timing: bool,
+    /// The source the arm came from (a URDF or TOML file's text), attached as is.
+    pub source: Option<(String, String)>,
+    /// Stream live too (None: run.mcap only).
+    pub live: Option<LiveServer>,
+}
+
+/// Why the view could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum ViewError {
+    #[error("{path}: cannot write the MCAP recording: {source}")]
+    Mcap {
+        path: String,
+        source: foxglove::FoxgloveError,
+    },
+}
+
+/// The topics on one context, and when each was last sent (for decimation).
+struct Stream {
+    channels: Channels,
+    /// Send states every this many ticks, transforms every `tf_every` (1: every tick).
+    state_every: u64,
+    tf_every: u64,
+    /// Republish the scene and the URDF every this many ticks (0: once, at the start).
+    static_every: u64,
+}
+
+/// Writes a run's view, tick by tick.
+pub struct RunView<const N: usize> {
+    mcap_context: Arc<Context>,
+    mcap: McapWriterHandle<BufWriter<File>>,
+    path: String,
+    recorded: Stream,
+    live: Option<(LiveServer, Stream)>,
+    frames: ArmFrames<N>,
+    scene: SceneUpdate,
+    names: Vec<String>,
+    urdf: String,
+    ticks: u64,
+    was_faulted: bool,
+}
+
+fn t_ns(t: f64) -> u64 {
+    (t * 1e9).round().max(0.0) as u64
+}
+
+impl<const N: usize> RunView<N> {
+    /// Creates `path` (an MCAP file; it must not exist) and, with `setup.live`, attaches the
+    /// live server.
+    pub fn create(path: &Path, period_s: f64, setup: ViewSetup<N>) -> Result<Self, ViewError> {
+        let shown = path.display().to_string();
+        let fail = |source| ViewError::Mcap {
+            path: shown.clone(),
+            source,
+        };
+        let mcap_context = Context::new();
+        let mcap = mcap_context
+            .mcap_writer()
+            .create_new_buffered_file(path)
+            .map_err(fail)?;
+        let frames = ArmFrames::new(setup.model);
+        let urdf = frames.urdf();
+        mcap.attach(&McapAttachment {
+            log_time: 0,
+            create_time: 0,
+            name: "armhil_model.urdf".into(),
+            media_type: "application/xml".into(),
+            data: urdf.as_bytes().into(),
+        })
+        .map_err(fail)?;
+        if let Some((name, text)) = &setup.source {
+            mcap.attach(&McapAttachment {
+                log_time: 0,
+                create_time: 0,
+                name: name.clone(),
+                media_type: "text/plain".into(),
+                data: text.as_bytes().into(),
+            })
+            .map_err(fail)?;
+        }
+        let recorded = Stream {
+            channels: Channels::new(&mcap_context, setup.with_reference, setup.with_timing)
+                .map_err(fail)?,
+            state_every: 1,
+            tf_every: 1,
+            static_every: 0,
+        };
+        let live = match setup.live {
+            Some(server) => {
+                let channels =
+                    Channels::new(server.context(), setup.with_reference, setup.with_timing)
+                        .map_err(fail)?;
+                let stream = server.stream_settings(period_s, channels);
+                Some((server, stream))
+            }
+            None => None,
+        };
+        Ok(RunView {
+            mcap_context,
+            mcap,
+            path: shown,
+            recorded,
+            live,
+            scene: frames.scene(0),
+            frames,
+            names: setup.model.joints.iter().map(|j| j.name.clone()).collect(),
+            urdf,
+            ticks: 0,
+            was_faulted: false,
+        })
+    }
+
+    /// Tick `row` (and its HIL timing): every topic on run.mcap, decimated on the live view.
+    pub fn tick(&mut self, row: &Row<N>, timing: Option<&TickTiming>) {
+        let t = t_ns(row.t);
+        let k = self.ticks;
+        self.ticks += 1;
+        let messages = TickMessages {
+            t,
+            joint_state: joint_state(
+                t,
+                BASE_FRAME,
+                &self.names,
+                row.q.as_slice(),
+                row.qd.as_slice(),
+                row.tau.as_slice(),
+            ),
+            reference: row.desired.as_ref().map(|d| reference_json(d, &row.q)),
+            timing: timing.map(timing_json),
+            tf: self.frames.transforms(t, &row.q),
+            scene: &self.scene,
+            urdf: &self.urdf,
+        };
+        messages.send(&self.recorded, k);
+        if let Some((_, live)) = &self.live {
+            messages.send(live, k);
+        }
+        if let Some(timing) = timing {
+            self.events(t, row.t, timing);
+        }
+    }
+
+    /// Misses, faults (braking) and resumptions as log messages, on both sinks, undecimated.
+    fn events(&mut self, t: u64, t_s: f64, timing: &TickTiming) {
+        let log = |level: Level, message: String| {
+            let msg = Log {
+                timestamp: Some(scene::timestamp(t)),
+                level: level as i32,
+                message,
+                name: "armhil-plant".into(),
+                ..Default::default()
+            };
+            self.recorded.channels.events.log_with_meta(&msg, at(t));
+            if let Some((_, live)) = &self.live {
+                live.channels.events.log_with_meta(&msg, at(t));
+            }
+        };
+        if timing.missed {
+            log(
+                Level::Warning,
+                format!("deadline missed at t = {t_s:.3} s (torque held or zeroed)"),
+            );
+        }
+        if timing.faulted && !self.was_faulted {
+            log(
+                Level::Error,
+                format!("fault at t = {t_s:.3} s: braking (holding position)"),
+            );
+        }
+        if !timing.faulted && self.was_faulted {
+            log(
+                Level::Info,
+                format!("controller answers again at t = {t_s:.3} s: resumed"),
+            );
+        }
+        self.was_faulted = timing.faulted;
+    }
+
+    /// Closes run.mcap (its summary and index are written here) and stops the live server.
+    pub fn finish(self) -> Result<(), ViewError> {
+        if let Some((server, _)) = self.live {
+            server.stop();
+        }
+        let path = self.path;
+        self.mcap
+            .close()
+            .map_err(|source| ViewError::Mcap { path, source })?;
+        drop(self.mcap_context);
+        Ok(())
+    }
+}
+
+/// One tick's encoded messages, sent to either stream.
+struct TickMessages<'a> {
+    t: u64,
+    joint_state: Vec<u8>,
+    reference: Option<Vec<u8>>,
+    timing: Option<Vec<u8>>,
+    tf: FrameTransforms,
+    scene: &'a SceneUpdate,
+    urdf: &'a str,
+}
+
+fn json_f64(v: f64) -> serde_json::Value {
+    serde_json::Number::from_f64(v).map_or(serde_json::Value::Null, serde_json::Value::Number)
+}
+
+/// `/armhil/reference`: the desired trajectory at t and `e = q_des - q` (as trajectory.csv).
+fn reference_json<const N: usize>(d: &TrajectorySample<N>, q: &JointVector<N>) -> Vec<u8> {
+    let error = d.q - q;
+    serde_json::to_vec(&serde_json::json!({
+        "q_des": d.q.as_slice(),
+        "qd_des": d.qd.as_slice(),
+        "qdd_des": d.qdd.as_slice(),
+        "error": error.as_slice(),
+    }))
+    .unwrap_or_default()
+}
+
+/// `/armhil/timing` (NaN becomes null).
+fn timing_json(x: &TickTiming) -> Vec<u8> {
+    serde_json::to_vec(&serde_json::json!({
+        "round_trip_us": json_f64(x.round_trip_us),
+        "wake_lateness_us": json_f64(x.wake_lateness_us),
+        "controller_compute_us": json_f64(x.controller_compute_us),
+        "plant_step_us": json_f64(x.plant_step_us),
+        "missed": x.missed,
+        "faulted": x.faulted,
+    }))
+    .unwrap_or_default()
+}
+
+impl TickMessages<'_> {
+    fn send(&self, to: &Stream, k: u64) {
+        let c = &to.channels;
+        let t = self.t;
+        if k == 0 || (to.static_every > 0 && k.is_multiple_of(to.static_every)) {
+            c.scene.log_with_meta(self.scene, at(t));
+            c.robot_description
+                .log_with_meta(&string_message(self.urdf), at(t));
+        }
+        if k.is_multiple_of(to.state_every) {
+            c.joint_states.log_with_meta(&self.joint_state, at(t));
+            if let (Some(ch), Some(m)) = (&c.reference, &self.reference) {
+                ch.log_with_meta(m, at(t));
+            }
+            if let (Some(ch), Some(m)) = (&c.timing, &self.timing) {
+                ch.log_with_meta(m, at(t));
+            }
+        }
+        if k.is_multiple_of(to.tf_every) {
+            c.tf.log_with_meta(&self.tf, at(t));
+        }
+    }
+}

@@ -1,0 +1,303 @@
+//! The arm as Foxglove's 3D panel draws it: a tf tree (`base`, then `link1..linkN`, then
+//! `tool`), simple link geometry (a cylinder from each body's joint to the next joint, a
+//! sphere per joint), and a URDF of the model with the same frame names.
+
+use std::fmt::Write as _;
+
+use foxglove::messages::{
+    Color, CylinderPrimitive, FrameTransform, FrameTransforms, Pose, Quaternion, SceneEntity,
+    SceneUpdate, SpherePrimitive, Timestamp, Vector3,
+};
+use nalgebra::{Rotation3, UnitQuaternion};
+
+use crate::dynamics::{forward_kinematics, JointVector, Workspace};
+use crate::model::{Placement, RobotModel};
+
+/// The root frame of the tree.
+pub const BASE_FRAME: &str = "base";
+/// The tip frame (the model's flange) in the last body.
+pub const TOOL_FRAME: &str = "tool";
+
+/// Frame name of body `i` (0-based): `link{i+1}`.
+pub fn link_frame(i: usize) -> String {
+    format!("link{}", i + 1)
+}
+
+/// Link diameter drawn, m.
+const LINK_DIAMETER_M: f64 = 0.05;
+/// Joint sphere diameter drawn, m.
+const JOINT_DIAMETER_M: f64 = 0.08;
+
+/// Forward kinematics of the arm for the view: each body's pose in its parent body.
+pub struct ArmFrames<const N: usize> {
+    model: RobotModel<N>,
+    ws: Workspace<N>,
+    names: Vec<String>,
+}
+
+fn vector(v: &nalgebra::Vector3<f64>) -> Vector3 {
+    Vector3 {
+        x: v.x,
+        y: v.y,
+        z: v.z,
+    }
+}
+
+fn quaternion(r: &nalgebra::Matrix3<f64>) -> Quaternion {
+    let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix(r));
+    Quaternion {
+        x: q.i,
+        y: q.j,
+        z: q.k,
+        w: q.w,
+    }
+}
+
+fn transform(stamp: Timestamp, parent: &str, child: &str, x: &Placement) -> FrameTransform {
+    FrameTransform {
+        timestamp: Some(stamp),
+        parent_frame_id: parent.to_string(),
+        child_frame_id: child.to_string(),
+        translation: Some(vector(&x.translation)),
+        rotation: Some(quaternion(&x.rotation)),
+    }
+}
+
+/// Timestamp of `t_ns` ns.
+pub fn timestamp(t_ns: u64) -> Timestamp {
+    Timestamp::new((t_ns / 1_000_000_000) as u32, (t_ns % 1_000_000_000) as u32)
+}
+
+impl<const N: usize> ArmFrames<N> {
+    pub fn new(model: &RobotModel<N>) -> Self {
+        ArmFrames {
+            model: model.clone(),
+            ws: Workspace::new(model),
+            names: (0..N).map(link_frame).collect(),
+        }
+    }
+
+    /// The tree at joint positions `q` (rad): `base -> link1 -> ... -> linkN -> tool`, each
+    /// the child's pose in its parent, `X_i = P_i R(axis_i, q_i)`.
+    pub fn transforms(&mut self, t_ns: u64, q: &JointVector<N>) -> FrameTransforms {
+        forward_kinematics(&self.model, &mut self.ws, q);
+        let stamp = timestamp(t_ns);
+        let mut transforms = Vec::with_capacity(N + 1);
+        for i in 0..N {
+            let parent = if i == 0 {
+                BASE_FRAME
+            } else {
+                &self.names[i - 1]
+            };
+            transforms.push(transform(
+                stamp,
+                parent,
+                &self.names[i],
+                &self.ws.parent_to_body[i],
+            ));
+        }
+        transforms.push(transform(
+            stamp,
+            &self.names[N - 1],
+            TOOL_FRAME,
+            &self.model.flange,
+        ));
+        FrameTransforms { transforms }
+    }
+
+    /// Where the next joint (or the tool, after the last body) sits in body `i`, m.
+    fn segment_end(&self, i: usize) -> nalgebra::Vector3<f64> {
+        if i + 1 < N {
+            self.model.joints[i + 1].placement.translation
+        } else {
+            self.model.flange.translation
+        }
+    }
+
+    /// One entity per body, in the body's frame (so the tf tree moves it): a sphere at the
+    /// joint and a cylinder to the next joint. Published once; entities never expire.
+    pub fn scene(&self, t_ns: u64) -> SceneUpdate {
+        let stamp = timestamp(t_ns);
+        let link_color = Color {
+            r: 0.95,
+            g: 0.55,
+            b: 0.1,
+            a: 1.0,
+        };
+        let joint_color = Color {
+            r: 0.35,
+            g: 0.35,
+            b: 0.4,
+            a: 1.0,
+        };
+        let entities = (0..N)
+            .map(|i| {
+                let end = self.segment_end(i);
+                let length = end.norm();
+                let cylinders = if length > 1e-6 {
+                    // The cylinder's axis is its local z: rotate z onto the segment.
+                    let along =
+                        UnitQuaternion::rotation_between(&nalgebra::Vector3::z(), &(end / length))
+                            .unwrap_or_else(|| {
+                                UnitQuaternion::from_axis_angle(
+                                    &nalgebra::Vector3::x_axis(),
+                                    std::f64::consts::PI,
+                                )
+                            });
+                    vec![CylinderPrimitive {
+                        pose: Some(Pose {
+                            position: Some(vector(&(end * 0.5))),
+                            orientation: Some(Quaternion {
+                                x: along.i,
+                                y: along.j,
+                                z: along.k,
+                                w: along.w,
+                            }),
+                        }),
+                        size: Some(Vector3 {
+                            x: LINK_DIAMETER_M,
+                            y: LINK_DIAMETER_M,
+                            z: length,
+                        }),
+                        bottom_scale: 1.0,
+                        top_scale: 1.0,
+                        color: Some(link_color),
+                    }]
+                } else {
+                    Vec::new()
+                };
+                SceneEntity {
+                    timestamp: Some(stamp),
+                    frame_id: self.names[i].clone(),
+                    id: self.names[i].clone(),
+                    frame_locked: true,
+                    spheres: vec![SpherePrimitive {
+                        pose: Some(Pose {
+                            position: Some(Vector3::default()),
+                            orientation: Some(Quaternion {
+                                x: 0.0,
+                                y: 0.0,
+                                z: 0.0,
+                                w: 1.0,
+                            }),
+                        }),
+                        size: Some(Vector3 {
+                            x: JOINT_DIAMETER_M,
+                            y: JOINT_DIAMETER_M,
+                            z: JOINT_DIAMETER_M,
+                        }),
+                        color: Some(joint_color),
+                    }],
+                    cylinders,
+                    ..Default::default()
+                }
+            })
+            .collect();
+        SceneUpdate {
+            deletions: Vec::new(),
+            entities,
+        }
+    }
+
+    /// A URDF of the model with the frame names of [`Self::transforms`]: revolute joints
+    /// named as the model's, their placements and axes, limits, the links' inertias, and the
+    /// geometry of [`Self::scene`] as visuals (for Foxglove's URDF layer).
+    pub fn urdf(&self) -> String {
+        let mut out = String::new();
+        let _ = writeln!(out, "<?xml version=\"1.0\"?>");
+        let _ = writeln!(out, "<robot name=\"{}\">", xml_escape(&self.model.name));
+        let _ = writeln!(out, "  <link name=\"{BASE_FRAME}\"/>");
+        for i in 0..N {
+            let link = &self.model.links[i];
+            let end = self.segment_end(i);
+            let c = link.com;
+            let m = link.inertia_com;
+            let _ = writeln!(out, "  <link name=\"{}\">", self.names[i]);
+            let _ = writeln!(
+                out,
+                "    <inertial><origin xyz=\"{} {} {}\"/><mass value=\"{}\"/><inertia ixx=\"{}\" ixy=\"{}\" ixz=\"{}\" iyy=\"{}\" iyz=\"{}\" izz=\"{}\"/></inertial>",
+                c.x, c.y, c.z, link.mass, m[(0, 0)], m[(0, 1)], m[(0, 2)], m[(1, 1)], m[(1, 2)], m[(2, 2)]
+            );
+            let _ = writeln!(
+                out,
+                "    <visual><geometry><sphere radius=\"{}\"/></geometry></visual>",
+                JOINT_DIAMETER_M / 2.0
+            );
+            let length = end.norm();
+            if length > 1e-6 {
+                let rotation =
+                    UnitQuaternion::rotation_between(&nalgebra::Vector3::z(), &(end / length))
+                        .unwrap_or_else(|| {
+                            UnitQuaternion::from_axis_angle(
+                                &nalgebra::Vector3::x_axis(),
+                                std::f64::consts::PI,
+                            )
+                        });
+                let (r, p, y) = rotation.euler_angles();
+                let mid = end * 0.5;
+                let _ = writeln!(
+                    out,
+                    "    <visual><origin xyz=\"{} {} {}\" rpy=\"{r} {p} {y}\"/><geometry><cylinder radius=\"{}\" length=\"{length}\"/></geometry></visual>",
+                    mid.x, mid.y, mid.z, LINK_DIAMETER_M / 2.0
+                );
+            }
+            let _ = writeln!(out, "  </link>");
+        }
+        let _ = writeln!(out, "  <link name=\"{TOOL_FRAME}\"/>");
+        for i in 0..N {
+            let joint = &self.model.joints[i];
+            let parent = if i == 0 {
+                BASE_FRAME
+            } else {
+                &self.names[i - 1]
+            };
+            let _ = writeln!(
+                out,
+                "  <joint name=\"{}\" type=\"revolute\">",
+                xml_escape(&joint.name)
+            );
+            let _ = writeln!(
+                out,
+                "    <parent link=\"{parent}\"/><child link=\"{}\"/>",
+                self.names[i]
+            );
+            origin(&mut out, &joint.placement);
+            let a = joint.axis;
+            let _ = writeln!(out, "    <axis xyz=\"{} {} {}\"/>", a.x, a.y, a.z);
+            let [lower, upper] = joint.position_limits;
+            let _ = writeln!(
+                out,
+                "    <limit lower=\"{lower}\" upper=\"{upper}\" effort=\"{}\" velocity=\"{}\"/>",
+                joint.effort_limit, joint.velocity_limit
+            );
+            let _ = writeln!(out, "  </joint>");
+        }
+        let _ = writeln!(out, "  <joint name=\"tool_fixed\" type=\"fixed\">");
+        let _ = writeln!(
+            out,
+            "    <parent link=\"{}\"/><child link=\"{TOOL_FRAME}\"/>",
+            self.names[N - 1]
+        );
+        origin(&mut out, &self.model.flange);
+        let _ = writeln!(out, "  </joint>");
+        let _ = writeln!(out, "</robot>");
+        out
+    }
+}
+
+fn origin(out: &mut String, x: &Placement) {
+    let (r, p, y) = Rotation3::from_matrix(&x.rotation).euler_angles();
+    let t = x.translation;
+    let _ = writeln!(
+        out,
+        "    <origin xyz=\"{} {} {}\" rpy=\"{r} {p} {y}\"/>",
+        t.x, t.y, t.z
+    );
+}
+
+fn xml_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
