@@ -9,6 +9,8 @@
 //! - loop jitter: wake-up lateness at 1 kHz, plain sleep and sleep-then-spin, SCHED_OTHER and
 //!   SCHED_FIFO, beside a cyclictest-style baseline (same interval, same core, same run);
 //! - end to end: 60 s realtime `armhil run` idle and with a CPU hog on core 1;
+//! - the live view's cost: realtime runs without `--live`, with a reading and with a stalled
+//!   Foxglove client;
 //! - lockstep throughput.
 //!
 //! Internal: the same binary re-runs itself as the echo side (`--role pong ...`).
@@ -505,6 +507,10 @@ fn armhil_bin(name: &str) -> PathBuf {
 }
 
 fn e2e(out: &Path, tag: &str, seconds: f64, hog: bool) -> serde_json::Value {
+    e2e_with(out, tag, seconds, hog, &[])
+}
+
+fn e2e_with(out: &Path, tag: &str, seconds: f64, hog: bool, extra: &[&str]) -> serde_json::Value {
     let dir = out.join(format!("e2e-{tag}"));
     let mut hog_child = hog.then(|| {
         Command::new("taskset")
@@ -521,8 +527,9 @@ fn e2e(out: &Path, tag: &str, seconds: f64, hog: bool) -> serde_json::Value {
             "0",
             "--duration",
             &seconds.to_string(),
-            "--out",
         ])
+        .args(extra)
+        .arg("--out")
         .arg(&dir)
         .stdout(Stdio::null())
         .status()
@@ -533,6 +540,111 @@ fn e2e(out: &Path, tag: &str, seconds: f64, hog: bool) -> serde_json::Value {
     }
     assert!(status.code().is_some(), "armhil run died");
     serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap()
+}
+
+/// Where the `--live` rows serve (loopback, this harness only).
+const LIVE_ADDR: &str = "127.0.0.1:18765";
+
+/// A Foxglove WebSocket client of `--live` on a thread: connects (retrying while the plant
+/// starts), subscribes to every advertised channel, then reads every message (`reading`) or
+/// never reads again. Returns the messages it read.
+fn live_client(reading: bool) -> std::thread::JoinHandle<u64> {
+    std::thread::spawn(move || {
+        use tungstenite::client::IntoClientRequest;
+        let started = Instant::now();
+        let (mut ws, _) = loop {
+            let mut request = format!("ws://{LIVE_ADDR}").into_client_request().unwrap();
+            request
+                .headers_mut()
+                .insert("Sec-WebSocket-Protocol", "foxglove.sdk.v1".parse().unwrap());
+            match tungstenite::connect(request) {
+                Ok(c) => break c,
+                Err(_) if started.elapsed() < Duration::from_secs(30) => {
+                    std::thread::sleep(Duration::from_millis(20))
+                }
+                Err(e) => panic!("--live client: {e}"),
+            }
+        };
+        let mut subscribed = 0;
+        let mut received = 0u64;
+        while let Ok(message) = ws.read() {
+            match message {
+                tungstenite::Message::Text(text) => {
+                    let m: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
+                    if m["op"] == "advertise" {
+                        let subscriptions: Vec<_> = m["channels"]
+                            .as_array()
+                            .into_iter()
+                            .flatten()
+                            .map(|c| {
+                                subscribed += 1;
+                                serde_json::json!({"id": subscribed, "channelId": c["id"]})
+                            })
+                            .collect();
+                        let request =
+                            serde_json::json!({"op": "subscribe", "subscriptions": subscriptions});
+                        let _ = ws.send(tungstenite::Message::text(request.to_string()));
+                        if !reading {
+                            // Hold the connection open and never read again.
+                            std::thread::sleep(Duration::from_secs(3600));
+                        }
+                    }
+                }
+                tungstenite::Message::Binary(_) => received += 1,
+                tungstenite::Message::Close(_) => break,
+                _ => {}
+            }
+        }
+        received
+    })
+}
+
+/// The cost of `--live`: the same realtime run without it, with a client that reads
+/// everything, and with one that subscribes and never reads.
+fn live_section(out: &Path, seconds: f64) -> String {
+    let mut rows = Vec::new();
+    for (tag, client) in [
+        ("off", None),
+        ("reading", Some(true)),
+        ("stalled", Some(false)),
+    ] {
+        eprintln!("live view cost: {seconds} s realtime run, client {tag}");
+        let extra: Vec<&str> = match client {
+            Some(_) => vec!["--live", LIVE_ADDR],
+            None => vec![],
+        };
+        let reader = client.map(live_client);
+        let r = e2e_with(out, &format!("live-{tag}"), seconds, false, &extra);
+        // A stalled client's thread sleeps on; it is not joined (the process exits at the end).
+        let read = match (client, reader) {
+            (Some(true), Some(h)) => h.join().unwrap_or(0).to_string(),
+            (Some(false), _) => "0 (never reads)".into(),
+            _ => "-".into(),
+        };
+        let p = |i: usize, q: &str| r["latency"][i][q].as_f64().unwrap_or(f64::NAN);
+        rows.push(format!(
+            "| {tag} | {} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {} | {read} |",
+            r["ticks"],
+            r["missed"],
+            p(0, "p50_us"),
+            p(0, "p99_us"),
+            p(0, "p99_9_us"),
+            p(1, "p50_us"),
+            p(1, "p99_us"),
+            p(1, "p99_9_us"),
+            r["rows_dropped"],
+        ));
+    }
+    format!(
+        "### Live view cost: {seconds} s realtime `armhil run` of the paper's scenario, `--live` off, with a reading client, with a stalled client
+
+         | --live client | ticks | misses | rtt p50 µs | p99 | p99.9 | wake-up lateness p50 µs | p99 | p99.9 | recorder drops | messages read |
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|
+{}
+
+",
+        rows.join("\n")
+    )
 }
 
 /// (loop real-time factor, whole-command real-time factor incl. start-up and report files).
@@ -803,6 +915,8 @@ fn main() {
         e2e_rows.join("\n"),
         baseline.count()
     );
+
+    md += &live_section(&out, e2e_s.min(30.0));
 
     // Lockstep.
     let seconds = if quick { 5.0 } else { 20.0 };

@@ -21,16 +21,22 @@ fn script(name: &str) -> std::path::PathBuf {
         .join(name)
 }
 
-/// tests/python/check_mcap.py on a run folder: its summary (it exits 1 on a mismatch).
-fn check_mcap(dir: &Path, kind: &str) -> Value {
+/// tests/python/check_mcap.py on a run folder (and the layout file, if given): its summary
+/// (it exits 1 on a mismatch).
+fn check_mcap_with(dir: &Path, kind: &str, layout: Option<&Path>) -> Value {
     let out = Command::new(common::python::interpreter())
         .arg(script("check_mcap.py"))
         .arg(dir)
         .arg(kind)
+        .args(layout)
         .output()
         .unwrap();
     assert!(out.status.success(), "{}: {}", dir.display(), stderr(&out));
     serde_json::from_slice(&out.stdout).unwrap()
+}
+
+fn check_mcap(dir: &Path, kind: &str) -> Value {
+    check_mcap_with(dir, kind, None)
 }
 
 #[test]
@@ -75,7 +81,8 @@ fn hil_runs_write_an_mcap_that_matches_their_csv() {
     assert_eq!(summary["events"], serde_json::json!([]));
     iso.assert_clean();
     // Realtime, with a controller that stalls 100 ms at tick 500: the misses, the fault and
-    // the resumption are in /armhil/events (check_mcap.py counts one event per missed row).
+    // the resumption are in /armhil/events (check_mcap.py counts one event per missed row);
+    // every topic and message path of the shipped Foxglove layout is in this recording.
     let iso = Isolation::new("viewstall");
     let plant = iso.plant(&["--require", "0"]);
     let controller = finish(iso.controller(&["--inject", "stall:500:100"]), LIMIT);
@@ -87,7 +94,8 @@ fn hil_runs_write_an_mcap_that_matches_their_csv() {
         "braked ticks fail the run: {}",
         stderr(&p)
     );
-    let summary = check_mcap(&iso.out, "hil");
+    let layout = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/foxglove/armhil_layout.json");
+    let summary = check_mcap_with(&iso.out, "hil", Some(&layout));
     assert!(summary["missed"].as_u64().unwrap() >= 20, "{summary}");
     let events: Vec<&str> = summary["events"]
         .as_array()

@@ -4,7 +4,10 @@ against RUN_DIR/trajectory.csv: schemas and encodings, one message per CSV row o
 per-tick topic, log times = simulated time, and every value equal to the CSV's (parsed back to
 the same double). Prints one JSON line with what it counted; exits 1 with the first mismatch.
 
-Usage: check_mcap.py RUN_DIR (hil|sim)"""
+With LAYOUT (a Foxglove layout file), also checks that every topic and message path the
+layout shows exists in this recording (first message of each topic).
+
+Usage: check_mcap.py RUN_DIR (hil|sim) [LAYOUT]"""
 import csv
 import json
 import math
@@ -90,6 +93,7 @@ with open(run_dir / "run.mcap", "rb") as f:
         fail(f"no URDF attachment: {attachments}")
 
     index = {topic: 0 for topic in per_tick}
+    first_json = {}
     names = None
     events = []
     for schema, channel, message in reader.iter_messages(log_time_order=True):
@@ -98,6 +102,8 @@ with open(run_dir / "run.mcap", "rb") as f:
         if topic == "/armhil/events":
             events.append((message.log_time, decoded.level, decoded.message))
             continue
+        if channel.message_encoding == "json" and topic not in first_json:
+            first_json[topic] = json.loads(message.data)
         if topic not in index:
             continue
         row = rows[index[topic]]
@@ -137,6 +143,30 @@ with open(run_dir / "run.mcap", "rb") as f:
             same(col("rtt_us"), m["round_trip_us"], f"t={row['t']} rtt_us")
             if int(row["missed"]) != int(m["missed"]) or int(row["faulted"]) != int(m["faulted"]):
                 fail(f"t={row['t']}: flags {m} vs csv missed {row['missed']} faulted {row['faulted']}")
+
+if len(sys.argv) > 3:
+    import re
+    layout = json.loads(Path(sys.argv[3]).read_text())
+    fields = {"/joint_states": {"position": dof, "velocity": dof, "effort": dof}}
+    for topic, m in first_json.items():
+        fields[topic] = {k: (len(v) if isinstance(v, list) else None) for k, v in m.items()}
+    shown = 0
+    for panel_id, config in layout["configById"].items():
+        for path in config.get("paths", []):
+            m = re.fullmatch(r"(/[\w/]+)\.(\w+)(?:\[(\d+)\])?", path["value"])
+            if m is None:
+                fail(f"layout {panel_id}: cannot read path {path['value']!r}")
+            topic, field, i = m.group(1), m.group(2), m.group(3)
+            if field not in fields.get(topic, {}):
+                fail(f"layout {panel_id}: {topic}.{field} is not in the recording")
+            if i is not None and int(i) >= (fields[topic][field] or 0):
+                fail(f"layout {panel_id}: {path['value']} is past the {fields[topic][field]} entries")
+            shown += 1
+        for topic in list(config.get("topics", {})) + [config.get("topicToRender")]:
+            if topic is not None and topic not in counts:
+                fail(f"layout {panel_id}: topic {topic} is not in the recording")
+    if shown < 10:
+        fail(f"the layout shows only {shown} paths")
 
 missed = sum(int(r.get("missed", 0)) for r in rows)
 misses_logged = sum(1 for e in events if "deadline missed" in e[2])
