@@ -512,6 +512,7 @@ fn e2e(out: &Path, tag: &str, seconds: f64, hog: bool) -> serde_json::Value {
 
 fn e2e_with(out: &Path, tag: &str, seconds: f64, hog: bool, extra: &[&str]) -> serde_json::Value {
     let dir = out.join(format!("e2e-{tag}"));
+    let _ = std::fs::remove_dir_all(&dir); // this report's own folder (a run never overwrites one)
     let mut hog_child = hog.then(|| {
         Command::new("taskset")
             .args(["-c", "1", "sh", "-c", "while :; do :; done"])
@@ -636,21 +637,19 @@ fn live_section(out: &Path, seconds: f64) -> String {
         ));
     }
     format!(
-        "### Live view cost: {seconds} s realtime `armhil run` of the paper's scenario, `--live` off, with a reading client, with a stalled client
-
-         | --live client | ticks | misses | rtt p50 µs | p99 | p99.9 | wake-up lateness p50 µs | p99 | p99.9 | recorder drops | messages read |
-         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|
-{}
-
-",
+        "### Live view cost: {seconds} s realtime `armhil run` of the paper's scenario, `--live` off, with a reading client, with a stalled client\n\n\
+         | --live client | ticks | misses | rtt p50 µs | p99 | p99.9 | wake-up lateness p50 µs | p99 | p99.9 | recorder drops | messages read |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n{}\n\n",
         rows.join("\n")
     )
 }
 
-/// (loop real-time factor, whole-command real-time factor incl. start-up and report files).
-fn lockstep_throughput(out: &Path, seconds: f64, extra: &[&str]) -> (f64, f64) {
+/// (loop real-time factor, whole-command real-time factor incl. start-up and report files,
+/// recorder drops).
+fn lockstep_throughput(out: &Path, seconds: f64, extra: &[&str]) -> (f64, f64, u64) {
     let started = Instant::now();
-    let dir = out.join("lockstep");
+    let dir = out.join(format!("lockstep{}", extra.join("")));
+    let _ = std::fs::remove_dir_all(&dir); // this report's own folder (a run never overwrites one)
     let status = Command::new(armhil_bin("armhil"))
         .args([
             "run",
@@ -671,7 +670,11 @@ fn lockstep_throughput(out: &Path, seconds: f64, extra: &[&str]) -> (f64, f64) {
     let whole = seconds / started.elapsed().as_secs_f64();
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
-    (report["real_time_factor"].as_f64().unwrap(), whole)
+    (
+        report["real_time_factor"].as_f64().unwrap(),
+        whole,
+        report["rows_dropped"].as_u64().unwrap_or(u64::MAX),
+    )
 }
 
 /// The criterion results of the dynamics and plant benches (run before this one by
@@ -921,15 +924,15 @@ fn main() {
     // Lockstep.
     let seconds = if quick { 5.0 } else { 20.0 };
     md += &format!(
-        "### Lockstep ({seconds} s of the paper's scenario)\n\n| settings | loop | whole command (start-up, handshake, report files) |\n|---|---:|---:|\n"
+        "### Lockstep ({seconds} s of the paper's scenario)\n\n| settings | loop | whole command (start-up, handshake, report files) | recorder drops |\n|---|---:|---:|---:|\n"
     );
     for (label, extra) in [
         ("events, RT settings (default)", vec![]),
         ("events, --no-rt", vec!["--no-rt"]),
         ("busy-poll, pinned", vec!["--busy-poll"]),
     ] {
-        let (looped, whole) = lockstep_throughput(&out, seconds, &extra);
-        md += &format!("| {label} | {looped:.1}x real time | {whole:.1}x |\n");
+        let (looped, whole, dropped) = lockstep_throughput(&out, seconds, &extra);
+        md += &format!("| {label} | {looped:.1}x real time | {whole:.1}x | {dropped} |\n");
     }
     md += &criterion_section();
     std::fs::write(out.join("timing.md"), &md).unwrap();

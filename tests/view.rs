@@ -262,3 +262,23 @@ fn a_client_that_never_reads_does_not_hold_the_plant_back() {
     assert!(missed <= 8001 / 20, "{missed} misses: {plant_text}");
     iso.assert_clean();
 }
+
+#[test]
+fn ctrl_c_leaves_a_complete_mcap() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("viewsigint");
+    let plant = iso.plant(&["--require", "0", "--duration", "30"]);
+    let controller = iso.controller(&["--duration", "30"]);
+    std::thread::sleep(Duration::from_millis(2000));
+    // SAFETY: signalling our own child.
+    unsafe { libc::kill(plant.id() as i32, libc::SIGINT) };
+    let p = finish(plant, LIMIT);
+    let _ = finish(controller, LIMIT);
+    assert_eq!(p.status.code(), Some(1), "{}", stderr(&p));
+    // Indexed and readable, one message per recorded row, up to the interrupted tick.
+    let summary = check_mcap(&iso.out, "hil");
+    let rows = summary["rows"].as_u64().unwrap();
+    assert!(rows > 500 && rows < 30_000, "{summary}");
+    assert_eq!(iso.report()["rows_written"], rows);
+    iso.assert_clean();
+}

@@ -44,13 +44,26 @@ fn vector(v: &nalgebra::Vector3<f64>) -> Vector3 {
 }
 
 fn quaternion(r: &nalgebra::Matrix3<f64>) -> Quaternion {
-    let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix(r));
+    unit(&UnitQuaternion::from_rotation_matrix(
+        &Rotation3::from_matrix(r),
+    ))
+}
+
+fn unit(q: &UnitQuaternion<f64>) -> Quaternion {
     Quaternion {
         x: q.i,
         y: q.j,
         z: q.k,
         w: q.w,
     }
+}
+
+/// The rotation that takes the z axis onto `direction` (a cylinder's axis is its local z).
+fn z_onto(direction: &nalgebra::Vector3<f64>) -> UnitQuaternion<f64> {
+    UnitQuaternion::rotation_between(&nalgebra::Vector3::z(), direction).unwrap_or_else(|| {
+        // Exactly opposite: half a turn about x.
+        UnitQuaternion::from_axis_angle(&nalgebra::Vector3::x_axis(), std::f64::consts::PI)
+    })
 }
 
 fn transform(stamp: Timestamp, parent: &str, child: &str, x: &Placement) -> FrameTransform {
@@ -135,24 +148,10 @@ impl<const N: usize> ArmFrames<N> {
                 let end = self.segment_end(i);
                 let length = end.norm();
                 let cylinders = if length > 1e-6 {
-                    // The cylinder's axis is its local z: rotate z onto the segment.
-                    let along =
-                        UnitQuaternion::rotation_between(&nalgebra::Vector3::z(), &(end / length))
-                            .unwrap_or_else(|| {
-                                UnitQuaternion::from_axis_angle(
-                                    &nalgebra::Vector3::x_axis(),
-                                    std::f64::consts::PI,
-                                )
-                            });
                     vec![CylinderPrimitive {
                         pose: Some(Pose {
                             position: Some(vector(&(end * 0.5))),
-                            orientation: Some(Quaternion {
-                                x: along.i,
-                                y: along.j,
-                                z: along.k,
-                                w: along.w,
-                            }),
+                            orientation: Some(unit(&z_onto(&(end / length)))),
                         }),
                         size: Some(Vector3 {
                             x: LINK_DIAMETER_M,
@@ -174,12 +173,7 @@ impl<const N: usize> ArmFrames<N> {
                     spheres: vec![SpherePrimitive {
                         pose: Some(Pose {
                             position: Some(Vector3::default()),
-                            orientation: Some(Quaternion {
-                                x: 0.0,
-                                y: 0.0,
-                                z: 0.0,
-                                w: 1.0,
-                            }),
+                            orientation: Some(unit(&UnitQuaternion::identity())),
                         }),
                         size: Some(Vector3 {
                             x: JOINT_DIAMETER_M,
@@ -225,15 +219,7 @@ impl<const N: usize> ArmFrames<N> {
             );
             let length = end.norm();
             if length > 1e-6 {
-                let rotation =
-                    UnitQuaternion::rotation_between(&nalgebra::Vector3::z(), &(end / length))
-                        .unwrap_or_else(|| {
-                            UnitQuaternion::from_axis_angle(
-                                &nalgebra::Vector3::x_axis(),
-                                std::f64::consts::PI,
-                            )
-                        });
-                let (r, p, y) = rotation.euler_angles();
+                let (r, p, y) = z_onto(&(end / length)).euler_angles();
                 let mid = end * 0.5;
                 let _ = writeln!(
                     out,
@@ -300,4 +286,75 @@ fn xml_escape(s: &str) -> String {
         .replace('<', "&lt;")
         .replace('>', "&gt;")
         .replace('"', "&quot;")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{irb120_description, parse_description_with, LoadOptions};
+    use crate::dynamics::{crba, flange_pose, gravity};
+
+    fn irb120() -> RobotModel<6> {
+        irb120_description().into_model::<6>().unwrap()
+    }
+
+    fn q() -> JointVector<6> {
+        JointVector::from_column_slice(&[0.3, -0.7, 1.1, -2.0, 0.4, 2.5])
+    }
+
+    #[test]
+    fn the_tf_tree_composes_to_the_flange_pose() {
+        let model = irb120();
+        let mut frames = ArmFrames::new(&model);
+        let tree = frames.transforms(0, &q());
+        assert_eq!(tree.transforms.len(), 7);
+        let mut pose = Placement::new(nalgebra::Matrix3::identity(), nalgebra::Vector3::zeros());
+        for x in &tree.transforms {
+            let r = x.rotation.as_ref().unwrap();
+            let t = x.translation.as_ref().unwrap();
+            let rotation =
+                UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(r.w, r.x, r.y, r.z));
+            pose = pose
+                * Placement::new(
+                    *rotation.to_rotation_matrix().matrix(),
+                    nalgebra::Vector3::new(t.x, t.y, t.z),
+                );
+        }
+        let mut ws = Workspace::new(&model);
+        forward_kinematics(&model, &mut ws, &q());
+        let expected = flange_pose(&model, &ws);
+        assert!(
+            (pose.to_homogeneous() - expected).abs().max() < 1e-12,
+            "{pose:?} vs {expected}"
+        );
+    }
+
+    #[test]
+    fn the_urdf_of_the_model_loads_back_as_the_same_dynamics() {
+        let model = irb120();
+        let urdf = ArmFrames::new(&model).urdf();
+        let options = LoadOptions {
+            gravity: Some(model.gravity.into()),
+            ..Default::default()
+        };
+        let back =
+            parse_description_with(&urdf, std::path::Path::new("armhil_model.urdf"), &options)
+                .unwrap()
+                .into_model::<6>()
+                .unwrap();
+        let (mut a, mut b) = (Workspace::new(&model), Workspace::new(&back));
+        let (ga, gb) = (gravity(&model, &mut a, &q()), gravity(&back, &mut b, &q()));
+        assert!((ga - gb).abs().max() < 1e-9, "{ga} vs {gb}");
+        let (ma, mb) = (crba(&model, &mut a, &q()), crba(&back, &mut b, &q()));
+        assert!((ma - mb).abs().max() < 1e-9, "{ma} vs {mb}");
+        let names: Vec<_> = back.joints.iter().map(|j| j.name.clone()).collect();
+        assert_eq!(
+            names,
+            model
+                .joints
+                .iter()
+                .map(|j| j.name.clone())
+                .collect::<Vec<_>>()
+        );
+    }
 }
