@@ -644,11 +644,27 @@ fn live_section(out: &Path, seconds: f64) -> String {
     )
 }
 
+/// `armhil sim`'s real-time factor on the paper's scenario (its plant loop alone).
+fn sim_real_time_factor(out: &Path) -> f64 {
+    let dir = out.join("sim");
+    let _ = std::fs::remove_dir_all(&dir);
+    let status = Command::new(armhil_bin("armhil"))
+        .args(["sim", "--no-plots", "--out"])
+        .arg(&dir)
+        .stdout(Stdio::null())
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    summary["real_time_factor"].as_f64().unwrap()
+}
+
 /// (loop real-time factor, whole-command real-time factor incl. start-up and report files,
 /// recorder drops).
 fn lockstep_throughput(out: &Path, seconds: f64, extra: &[&str]) -> (f64, f64, u64) {
     let started = Instant::now();
-    let dir = out.join(format!("lockstep{}", extra.join("")));
+    let dir = out.join(format!("lockstep{}", extra.join("").replace('-', "")));
     let _ = std::fs::remove_dir_all(&dir); // this report's own folder (a run never overwrites one)
     let status = Command::new(armhil_bin("armhil"))
         .args([
@@ -927,13 +943,24 @@ fn main() {
         "### Lockstep ({seconds} s of the paper's scenario)\n\n| settings | loop | whole command (start-up, handshake, report files) | recorder drops |\n|---|---:|---:|---:|\n"
     );
     for (label, extra) in [
-        ("events, RT settings (default)", vec![]),
+        (
+            "events, RT settings (default: both on core 0, taking turns)",
+            vec![],
+        ),
+        (
+            "events, RT settings, cross-core (--controller-cpu 1)",
+            vec!["--controller-cpu", "1"],
+        ),
         ("events, --no-rt", vec!["--no-rt"]),
-        ("busy-poll, pinned", vec!["--busy-poll"]),
+        ("busy-poll, pinned 0/1", vec!["--busy-poll"]),
     ] {
         let (looped, whole, dropped) = lockstep_throughput(&out, seconds, &extra);
         md += &format!("| {label} | {looped:.1}x real time | {whole:.1}x | {dropped} |\n");
     }
+    md += &format!(
+        "| ceiling: `armhil sim` of the same scenario (plant stepped in-process, no wire) | {:.1}x real time | | |\n\n",
+        sim_real_time_factor(&out)
+    );
     md += &criterion_section();
     std::fs::write(out.join("timing.md"), &md).unwrap();
     println!("{md}");

@@ -142,6 +142,7 @@ impl HilArgs {
         }
         if self.controller_cpu.is_some() {
             h.controller_cpu = self.controller_cpu;
+            h.lockstep_same_core = false; // the user's placement wins
         }
         if let Some(d) = self.duration {
             scenario.duration_s = d;

@@ -81,7 +81,7 @@ pub fn run_controller<const N: usize, C: Controller<N>>(
     let _rt = timing::apply_rt_or_warn(
         "armhil-controller",
         &RtOptions {
-            cpu: hil.controller_cpu,
+            cpu: hil.effective_controller_cpu(),
             fifo_priority: hil.controller_priority,
             lock_memory: hil.lock_memory,
             cpu_dma_latency_zero: hil.cpu_dma_latency,

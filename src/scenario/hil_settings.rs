@@ -46,6 +46,12 @@ pub struct HilConfig {
     /// CPU for the plant and for the controller (none: no pinning).
     pub plant_cpu: Option<usize>,
     pub controller_cpu: Option<usize>,
+    /// Lockstep on events: the controller runs on the plant's CPU. The two take turns
+    /// anyway (no deadline, no overlap), and waking a process on the same core costs far
+    /// less than a cross-core wake-up (98x against 26x real time on this machine kind).
+    /// Ignored with busy-polling (two spinning processes need two cores) and when
+    /// `--controller-cpu` is given.
+    pub lockstep_same_core: bool,
     /// SCHED_FIFO priorities (none: SCHED_OTHER).
     pub plant_priority: Option<i32>,
     pub controller_priority: Option<i32>,
@@ -61,6 +67,16 @@ pub struct HilConfig {
 }
 
 impl HilConfig {
+    /// The controller's CPU for this run: `controller_cpu`, or the plant's in lockstep on
+    /// events (see `lockstep_same_core`).
+    pub fn effective_controller_cpu(&self) -> Option<usize> {
+        if self.mode == HilMode::Lockstep && !self.busy_poll && self.lockstep_same_core {
+            self.plant_cpu.or(self.controller_cpu)
+        } else {
+            self.controller_cpu
+        }
+    }
+
     /// The same without real-time settings: no pinning, no SCHED_FIFO, no mlockall, no
     /// PM-QoS (`--no-rt`; for a process that applies its own, or shares the cores).
     pub fn without_rt(self) -> Self {
@@ -90,6 +106,7 @@ impl Default for HilConfig {
             phase_offset_us: 500,
             plant_cpu: Some(0),
             controller_cpu: Some(1),
+            lockstep_same_core: true,
             plant_priority: Some(80),
             controller_priority: Some(70),
             lock_memory: true,
@@ -98,5 +115,32 @@ impl Default for HilConfig {
             startup_timeout_ms: 10_000,
             status_interval_s: 1.0,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lockstep_on_events_shares_the_plants_core_unless_told_otherwise() {
+        let realtime = HilConfig::default();
+        assert_eq!(realtime.effective_controller_cpu(), Some(1));
+        let lockstep = HilConfig {
+            mode: HilMode::Lockstep,
+            ..HilConfig::default()
+        };
+        assert_eq!(lockstep.effective_controller_cpu(), Some(0));
+        let spinning = HilConfig {
+            busy_poll: true,
+            ..lockstep.clone()
+        };
+        assert_eq!(spinning.effective_controller_cpu(), Some(1));
+        let placed = HilConfig {
+            lockstep_same_core: false,
+            ..lockstep.clone()
+        };
+        assert_eq!(placed.effective_controller_cpu(), Some(1));
+        assert_eq!(lockstep.without_rt().effective_controller_cpu(), None);
     }
 }
