@@ -136,7 +136,6 @@ fn run_for<const N: usize>(
             model: plant.model(),
             with_reference,
             with_timing: false,
-            source: None,
             live: None,
         },
     );

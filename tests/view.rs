@@ -1,7 +1,7 @@
 //! run.mcap and the live Foxglove view (docs/visualize.md): every run writes an MCAP that
 //! the Python `mcap` readers decode into exactly trajectory.csv's values, tick by tick; a
-//! `--live` plant streams joint states to a Foxglove WebSocket client while it runs; a
-//! client that subscribes and never reads does not hold the plant back.
+//! `--live` plant streams joint states to Foxglove WebSocket clients (joining and leaving
+//! while it runs); a client that subscribes and never reads does not hold the plant back.
 
 mod common;
 
@@ -149,23 +149,45 @@ fn live_view_streams_the_recorded_joint_states() {
     let mut plant = iso.plant(&["--require", "0", "--duration", "6", "--live", "127.0.0.1:0"]);
     let (port, plant_stderr) = live_port(&mut plant);
     // The client connects while the plant waits for its controller; the run then streams.
-    let client = Command::new(common::python::interpreter())
+    let mut client = Command::new(common::python::interpreter())
         .arg(script("live_client.py"))
         .args(["read", &port.to_string(), "150"])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    // Its output (~100 kB) is read as it comes: a full pipe would stall the client.
-    let client = std::thread::spawn(move || client.wait_with_output().unwrap());
+    // The controller starts once the client has subscribed; then the client's output
+    // (~100 kB) is read as it comes: a full pipe would stall it.
+    let mut out = BufReader::new(client.stdout.take().unwrap());
+    let mut line = String::new();
+    out.read_line(&mut line).unwrap();
+    assert_eq!(line.trim(), "subscribed", "client: {line}");
+    let reader = std::thread::spawn(move || {
+        let mut rest = String::new();
+        let _ = std::io::Read::read_to_string(&mut out, &mut rest);
+        rest
+    });
+    let client =
+        std::thread::spawn(move || (client.wait_with_output().unwrap(), reader.join().unwrap()));
     let controller = iso.controller(&[]);
-    let client = client.join().unwrap(); // the client gives up by itself after 60 s
+    // A second client joins mid-run, takes 20 states and leaves; the first one goes on.
+    let visitor = Command::new(common::python::interpreter())
+        .arg(script("live_client.py"))
+        .args(["read", &port.to_string(), "20"])
+        .output()
+        .unwrap();
+    assert!(
+        visitor.status.success(),
+        "second client: {}",
+        stderr(&visitor)
+    );
+    assert!(String::from_utf8_lossy(&visitor.stdout).lines().count() >= 22);
+    let (client, text) = client.join().unwrap(); // the client gives up by itself after 60 s
     let _ = finish(controller, LIMIT);
     let p = finish(plant, LIMIT);
     let plant_text = plant_stderr.join().unwrap();
     assert!(p.status.code().is_some(), "{plant_text}");
     assert!(client.status.success(), "client: {}", stderr(&client));
-    let text = String::from_utf8_lossy(&client.stdout);
     let lines: Vec<Value> = text
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())

@@ -237,7 +237,6 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
                 model: setup.plant.model(),
                 with_reference: setup.reference.is_some(),
                 with_timing: true,
-                source: None,
                 live,
             },
         )?)

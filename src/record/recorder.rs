@@ -60,7 +60,8 @@ pub struct RecordingSummary {
 /// Handle of a running recorder.
 pub struct Recorder<const N: usize> {
     sender: Option<Sender<TickRecord<N>>>,
-    handle: Option<JoinHandle<(u64, Option<std::io::Error>)>>,
+    /// Rows written, and what failed (the message names the file).
+    handle: Option<JoinHandle<(u64, Option<String>)>>,
     path: PathBuf,
     dropped: u64,
 }
@@ -85,6 +86,8 @@ impl<const N: usize> Recorder<N> {
         writeln!(out, "{}", header.join(","))?;
         out.flush()?;
         let (sender, receiver) = bounded::<TickRecord<N>>(CHANNEL_CAPACITY);
+        let shown = path.display().to_string();
+        let csv_error = move |e: std::io::Error| format!("{shown}: {e}");
         let handle = std::thread::Builder::new()
             .name("armhil-recorder".into())
             .spawn(move || {
@@ -102,7 +105,7 @@ impl<const N: usize> Recorder<N> {
                     if let Err(e) = writeln!(out, "{line}") {
                         // Stop here: the loop sees a closed channel and counts every later row.
                         let _ = view.finish();
-                        return (written, Some(e));
+                        return (written, Some(csv_error(e)));
                     }
                     view.tick(&tick.row, Some(&tick.timing()));
                     written += 1;
@@ -111,10 +114,11 @@ impl<const N: usize> Recorder<N> {
                     .into_inner()
                     .map_err(|e| e.into_error())
                     .and_then(|f| f.sync_all());
-                let mcap = view.finish().map_err(std::io::Error::other);
-                match csv.and(mcap) {
-                    Ok(()) => (written, None),
-                    Err(e) => (written, Some(e)),
+                let mcap = view.finish();
+                match (csv, mcap) {
+                    (Ok(()), Ok(())) => (written, None),
+                    (Err(e), _) => (written, Some(csv_error(e))),
+                    (Ok(()), Err(e)) => (written, Some(e.to_string())),
                 }
             })?;
         Ok(Recorder {
@@ -149,14 +153,14 @@ impl<const N: usize> Recorder<N> {
         drop(self.sender.take());
         let (written, error) = match self.handle.take().map(|h| h.join()) {
             Some(Ok(result)) => result,
-            Some(Err(_)) => (0, Some(std::io::Error::other("recorder thread panicked"))),
+            Some(Err(_)) => (0, Some("recorder thread panicked".to_string())),
             None => (0, None),
         };
         RecordingSummary {
             path: self.path.clone(),
             rows_written: written,
             rows_dropped: self.dropped,
-            error: error.map(|e| format!("{}: {e}", self.path.display())),
+            error,
         }
     }
 }

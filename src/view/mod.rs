@@ -50,8 +50,6 @@ pub struct ViewSetup<'a, const N: usize> {
     pub with_reference: bool,
     /// HIL runs carry per-tick timing; `armhil sim` does not.
     pub with_timing: bool,
-    /// The source the arm came from (a URDF or TOML file's text), attached as is.
-    pub source: Option<(String, String)>,
     /// Stream live too (None: run.mcap only).
     pub live: Option<LiveServer>,
 }
@@ -119,16 +117,6 @@ impl<const N: usize> RunView<N> {
             data: urdf.as_bytes().into(),
         })
         .map_err(fail)?;
-        if let Some((name, text)) = &setup.source {
-            mcap.attach(&McapAttachment {
-                log_time: 0,
-                create_time: 0,
-                name: name.clone(),
-                media_type: "text/plain".into(),
-                data: text.as_bytes().into(),
-            })
-            .map_err(fail)?;
-        }
         let recorded = Stream {
             channels: Channels::new(&mcap_context, setup.with_reference, setup.with_timing)
                 .map_err(fail)?,

@@ -1,7 +1,8 @@
 """A Foxglove WebSocket client (subprotocol foxglove.sdk.v1) for armhil's --live view.
 
-  live_client.py read PORT COUNT   subscribes to /joint_states, decodes COUNT messages with the
-                                   advertised ros2msg schema and prints each as a JSON line
+  live_client.py read PORT COUNT   subscribes to /joint_states (prints "subscribed"), decodes
+                                   COUNT messages with the advertised ros2msg schema and prints
+                                   each as a JSON line
                                    {"log_time": ns, "position": [...], "velocity": [...],
                                    "effort": [...]}, then the topics advertised
   live_client.py stall PORT SECONDS  subscribes to every channel, then never reads (a raw
@@ -43,6 +44,7 @@ def read(port, count):
                         decode = generate_dynamic(c["schemaName"], c["schema"])[c["schemaName"]]
                         subscribed = c["id"]
                         ws.send(json.dumps({"op": "subscribe", "subscriptions": [{"id": 7, "channelId": c["id"]}]}))
+                        print("subscribed", flush=True)
                 continue
             opcode = message[0]
             if opcode != 1:
