@@ -8,8 +8,8 @@ use std::process::Command;
 use std::time::Duration;
 
 use common::hil_process::{
-    assert_bit_identical_to_sim, assert_bit_identical_to_sim_of, assert_completed, finish, stderr,
-    Isolation, SERIAL,
+    assert_bit_identical_to_sim, assert_bit_identical_to_sim_of, assert_completed, finish,
+    signalled_run, stderr, Isolation, SERIAL,
 };
 
 use common::read_trajectory_csv;
@@ -344,13 +344,7 @@ fn controller_reports_a_dead_plant() {
 fn sigint_flushes_a_complete_csv_and_prints_the_report() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let iso = Isolation::new("sigint");
-    let plant = iso.plant(&["--require", "0", "--duration", "30"]);
-    let controller = iso.controller(&["--duration", "30"]);
-    std::thread::sleep(Duration::from_millis(2000));
-    // SAFETY: signalling our own child.
-    unsafe { libc::kill(plant.id() as i32, libc::SIGINT) };
-    let p = finish(plant, LIMIT);
-    let c = finish(controller, LIMIT);
+    let (p, c) = signalled_run(&iso, libc::SIGINT, Duration::from_millis(2000));
     assert_eq!(
         p.status.code(),
         Some(1),

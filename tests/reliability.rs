@@ -7,7 +7,7 @@ use std::path::Path;
 use std::process::Command;
 use std::time::Duration;
 
-use common::hil_process::{assert_completed, finish, stderr, Isolation, SERIAL};
+use common::hil_process::{assert_completed, finish, signalled_run, stderr, Isolation, SERIAL};
 use common::read_trajectory_csv;
 use serde_json::Value;
 
@@ -286,13 +286,7 @@ fn plant_restarted_over_the_stale_memory_of_a_killed_run() {
 fn sigterm_leaves_a_complete_csv_and_a_report() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let iso = Isolation::new("sigterm");
-    let plant = iso.plant(&["--require", "0", "--duration", "30"]);
-    let controller = iso.controller(&["--duration", "30"]);
-    std::thread::sleep(Duration::from_millis(1500));
-    // SAFETY: signalling our own child.
-    unsafe { libc::kill(plant.id() as i32, libc::SIGTERM) };
-    let p = finish(plant, LIMIT);
-    let c = finish(controller, LIMIT);
+    let (p, c) = signalled_run(&iso, libc::SIGTERM, Duration::from_millis(1500));
     assert!(c.status.success());
     assert!(String::from_utf8_lossy(&p.stdout).contains("compliance"));
     let csv = read_trajectory_csv(&iso.out.join("trajectory.csv")).unwrap();

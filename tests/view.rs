@@ -10,7 +10,7 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use common::hil_process::{finish, stderr, Isolation, SERIAL};
+use common::hil_process::{finish, signalled_run, stderr, Isolation, SERIAL};
 use serde_json::Value;
 
 const LIMIT: Duration = Duration::from_secs(120);
@@ -289,13 +289,7 @@ fn a_client_that_never_reads_does_not_hold_the_plant_back() {
 fn ctrl_c_leaves_a_complete_mcap() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let iso = Isolation::new("viewsigint");
-    let plant = iso.plant(&["--require", "0", "--duration", "30"]);
-    let controller = iso.controller(&["--duration", "30"]);
-    std::thread::sleep(Duration::from_millis(2000));
-    // SAFETY: signalling our own child.
-    unsafe { libc::kill(plant.id() as i32, libc::SIGINT) };
-    let p = finish(plant, LIMIT);
-    let _ = finish(controller, LIMIT);
+    let (p, _c) = signalled_run(&iso, libc::SIGINT, Duration::from_millis(2000));
     assert_eq!(p.status.code(), Some(1), "{}", stderr(&p));
     // Indexed and readable, one message per recorded row, up to the interrupted tick.
     let summary = check_mcap(&iso.out, "hil");

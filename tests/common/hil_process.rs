@@ -134,6 +134,18 @@ impl Drop for Isolation {
     }
 }
 
+/// A 30 s plant and armhil-controller pair on `iso`; after `after`, `signal` goes to the plant.
+/// Returns both outputs (plant, controller) once they have exited.
+pub fn signalled_run(iso: &Isolation, signal: i32, after: Duration) -> (Output, Output) {
+    let plant = iso.plant(&["--require", "0", "--duration", "30"]);
+    let controller = iso.controller(&["--duration", "30"]);
+    std::thread::sleep(after);
+    // SAFETY: signalling our own child.
+    unsafe { libc::kill(plant.id() as i32, signal) };
+    let limit = Duration::from_secs(120);
+    (finish(plant, limit), finish(controller, limit))
+}
+
 pub fn finish(child: Child, limit: Duration) -> Output {
     let started = Instant::now();
     let mut child = child;
