@@ -69,7 +69,7 @@ typedef struct armhil_torque {
     uint64_t publish_time_ns;     /* CLOCK_MONOTONIC at publication                    16 */
     uint64_t compute_time_ns;     /* your compute time, reported by the plant          24 */
     uint32_t joints;              /* the state's `joints`, or the torque is not applied 32 */
-    uint32_t reserved;            /* 0                                                 36 */
+    uint32_t bridge_wait_us;      /* 0; set by armhil-bridge (docs/remote-controllers.md) 36 */
     double tau[ARMHIL_MAX_JOINTS];/* N m, held over [t_k, t_k + period)                40 */
 } armhil_torque;
 

@@ -52,7 +52,7 @@ class TorqueSample(ctypes.Structure):
         ("publish_time_ns", ctypes.c_uint64),
         ("compute_time_ns", ctypes.c_uint64),
         ("joints", ctypes.c_uint32),
-        ("reserved", ctypes.c_uint32),
+        ("bridge_wait_us", ctypes.c_uint32),
         ("tau", ctypes.c_double * MAX_JOINTS),
     ]
 

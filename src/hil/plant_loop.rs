@@ -396,6 +396,8 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
                 self.counters.answered += 1;
                 self.latency.round_trip.record_ns(rtt_ns);
                 self.latency
+                    .record_bridge_split(rtt_ns, torque.bridge_wait_us);
+                self.latency
                     .controller_compute
                     .record_ns(torque.compute_time_ns);
                 compute_us = torque.compute_time_ns as f64 / 1e3;

@@ -67,13 +67,19 @@ impl TickCounters {
     }
 }
 
-/// The four histograms of a run.
+/// The histograms of a run: four always, two more when an armhil-bridge relayed torques.
 #[derive(Clone, Debug)]
 pub(super) struct LatencySet {
     pub round_trip: LatencyHistogram,
     pub wake_lateness: LatencyHistogram,
     pub step_compute: LatencyHistogram,
     pub controller_compute: LatencyHistogram,
+    /// The plant-side bridge's wait from forwarding a state to receiving its torque (the
+    /// torque's `bridge_wait_us`): the network both ways, the remote host's hops and the
+    /// controller's compute.
+    pub bridge_remote: LatencyHistogram,
+    /// `round_trip - bridge_remote`: the two iceoryx2 hops between the plant and its bridge.
+    pub bridge_local_hops: LatencyHistogram,
 }
 
 impl LatencySet {
@@ -83,16 +89,33 @@ impl LatencySet {
             wake_lateness: LatencyHistogram::new("plant_wake_lateness"),
             step_compute: LatencyHistogram::new("plant_step_compute"),
             controller_compute: LatencyHistogram::new("controller_compute"),
+            bridge_remote: LatencyHistogram::new("bridge_remote"),
+            bridge_local_hops: LatencyHistogram::new("bridge_local_hops"),
         }
     }
 
-    fn all(&self) -> [&LatencyHistogram; 4] {
-        [
+    /// Splits an answered round trip (ns) when a bridge relayed the torque.
+    #[inline]
+    pub fn record_bridge_split(&mut self, round_trip_ns: u64, bridge_wait_us: u32) {
+        if bridge_wait_us > 0 {
+            let remote_ns = u64::from(bridge_wait_us) * 1_000;
+            self.bridge_remote.record_ns(remote_ns);
+            self.bridge_local_hops
+                .record_ns(round_trip_ns.saturating_sub(remote_ns));
+        }
+    }
+
+    fn all(&self) -> Vec<&LatencyHistogram> {
+        let mut all = vec![
             &self.round_trip,
             &self.wake_lateness,
             &self.step_compute,
             &self.controller_compute,
-        ]
+        ];
+        if self.bridge_remote.count() > 0 {
+            all.extend([&self.bridge_remote, &self.bridge_local_hops]);
+        }
+        all
     }
 }
 

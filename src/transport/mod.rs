@@ -7,12 +7,17 @@
 
 mod domain;
 mod liveness;
+mod relay;
 
 pub use domain::{
     domain_config, domain_from_env, domain_owner_if_not_us, restrict_domain_files, DEFAULT_DOMAIN,
     DOMAIN_ENV,
 };
 pub use liveness::{cleanup_dead_nodes, peer_state, prefix_holders, PeerState};
+pub use relay::{
+    hold_presence, inbound_states, inbound_torques, outbound_states, outbound_torques, Inbound,
+    Outbound, Presence,
+};
 
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
@@ -78,7 +83,10 @@ pub enum TransportSetupError {
     Port { service: String, reason: String },
 }
 
-fn node(name: &str, domain: &str) -> Result<Node<ipc::Service>, TransportSetupError> {
+/// A node of service type `S`: `ipc::Service` for the endpoints (one thread each),
+/// `ipc_threadsafe::Service` where ports are shared between threads (the bridge). Both use the
+/// same shared memory and sockets: peers of either type meet.
+fn node<S: Service>(name: &str, domain: &str) -> Result<Node<S>, TransportSetupError> {
     let err = |reason: String| TransportSetupError::Node {
         name: name.to_string(),
         reason,
@@ -90,7 +98,7 @@ fn node(name: &str, domain: &str) -> Result<Node<ipc::Service>, TransportSetupEr
         .name(&node_name)
         .config(&config)
         .signal_handling_mode(SignalHandlingMode::Disabled)
-        .create::<ipc::Service>()
+        .create::<S>()
         .map_err(|e| match domain_owner_if_not_us(domain) {
             Some((owner, uid)) => TransportSetupError::NotOurDomain {
                 domain: domain.to_string(),
@@ -197,17 +205,16 @@ fn event_error(service: &str, e: EventOpenOrCreateError) -> TransportSetupError 
     }
 }
 
-type PubSub<T> =
-    iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>;
-type EventService = iceoryx2::service::port_factory::event::PortFactory<ipc::Service>;
+type PubSub<S, T> = iceoryx2::service::port_factory::publish_subscribe::PortFactory<S, T, ()>;
+type EventService<S> = iceoryx2::service::port_factory::event::PortFactory<S>;
 
 /// A publish-subscribe service of the wire with the one settings spec.
-fn pubsub_service<T: std::fmt::Debug + ZeroCopySend>(
-    node: &Node<ipc::Service>,
+fn pubsub_service<S: Service, T: std::fmt::Debug + ZeroCopySend>(
+    node: &Node<S>,
     name: &str,
     type_name: &'static str,
     max_publishers: usize,
-) -> Result<PubSub<T>, TransportSetupError> {
+) -> Result<PubSub<S, T>, TransportSetupError> {
     node.service_builder(&service_name(name)?)
         .publish_subscribe::<T>()
         .subscriber_max_buffer_size(SETTINGS.subscriber_buffer)
@@ -219,10 +226,10 @@ fn pubsub_service<T: std::fmt::Debug + ZeroCopySend>(
         .map_err(|e| pubsub_error::<T>(name, type_name, max_publishers, e))
 }
 
-fn event_service(
-    node: &Node<ipc::Service>,
+fn event_service<S: Service>(
+    node: &Node<S>,
     name: &str,
-) -> Result<EventService, TransportSetupError> {
+) -> Result<EventService<S>, TransportSetupError> {
     node.service_builder(&service_name(name)?)
         .event()
         .max_notifiers(SETTINGS.max_event_ports)
@@ -297,16 +304,16 @@ fn wait_until<F: FnMut() -> bool>(
 }
 
 /// The four services of a prefix, opened (or created) with the one settings spec.
-struct Services {
-    node: Node<ipc::Service>,
+struct Services<S: Service = ipc::Service> {
+    node: Node<S>,
     names: ServiceNames,
-    state: PubSub<StateSample>,
-    torque: PubSub<TorqueSample>,
-    state_ready: EventService,
-    torque_ready: EventService,
+    state: PubSub<S, StateSample>,
+    torque: PubSub<S, TorqueSample>,
+    state_ready: EventService<S>,
+    torque_ready: EventService<S>,
 }
 
-impl Services {
+impl<S: Service> Services<S> {
     fn open(domain: &str, prefix: &str, node_name: &str) -> Result<Self, TransportSetupError> {
         wire::validate_prefix(prefix).map_err(TransportSetupError::BadPrefix)?;
         let names = ServiceNames::new(prefix);
@@ -333,31 +340,31 @@ impl Services {
 }
 
 /// A publisher; a full service (its one publisher taken) becomes `taken`.
-fn publisher<T: std::fmt::Debug + ZeroCopySend>(
-    service: &PubSub<T>,
+fn publisher<S: Service, T: std::fmt::Debug + ZeroCopySend>(
+    service: &PubSub<S, T>,
     name: &str,
     taken: TransportSetupError,
-) -> Result<Publisher<ipc::Service, T, ()>, TransportSetupError> {
+) -> Result<Publisher<S, T, ()>, TransportSetupError> {
     service.publisher_builder().create().map_err(|e| match e {
         PublisherCreateError::ExceedsMaxSupportedPublishers => taken,
         other => port_error(name, other),
     })
 }
 
-fn subscriber<T: std::fmt::Debug + ZeroCopySend>(
-    service: &PubSub<T>,
+fn subscriber<S: Service, T: std::fmt::Debug + ZeroCopySend>(
+    service: &PubSub<S, T>,
     name: &str,
-) -> Result<Subscriber<ipc::Service, T, ()>, TransportSetupError> {
+) -> Result<Subscriber<S, T, ()>, TransportSetupError> {
     service
         .subscriber_builder()
         .create()
         .map_err(|e| port_error(name, e))
 }
 
-fn notifier(
-    service: &EventService,
+fn notifier<S: Service>(
+    service: &EventService<S>,
     name: &str,
-) -> Result<Notifier<ipc::Service>, TransportSetupError> {
+) -> Result<Notifier<S>, TransportSetupError> {
     service
         .notifier_builder()
         .default_event_id(EventId::new(wire::EVENT_SAMPLE_READY))
@@ -366,7 +373,7 @@ fn notifier(
 }
 
 fn listener(
-    service: &EventService,
+    service: &EventService<ipc::Service>,
     name: &str,
 ) -> Result<(Listener<ipc::Service>, i32), TransportSetupError> {
     let listener = service
@@ -390,9 +397,9 @@ pub enum WireError {
 
 /// Writes `sample` into a loaned shared-memory sample, sends it and wakes the peer.
 #[inline]
-fn publish<T: std::fmt::Debug + ZeroCopySend>(
-    publisher: &Publisher<ipc::Service, T, ()>,
-    notifier: &Notifier<ipc::Service>,
+fn publish<S: Service, T: std::fmt::Debug + ZeroCopySend>(
+    publisher: &Publisher<S, T, ()>,
+    notifier: &Notifier<S>,
     sample: T,
 ) -> Result<(), WireError> {
     let loan = publisher.loan_uninit().map_err(WireError::Loan)?;

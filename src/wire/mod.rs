@@ -91,8 +91,10 @@ pub struct TorqueSample {
     pub compute_time_ns: u64,
     /// Joints the torque is for: the plant's count, or it is not applied.
     pub joints: u32,
-    /// Zero.
-    pub reserved: u32,
+    /// 0 from a controller. A bridge that relays the torque to the plant's host (armhil-bridge)
+    /// puts here the time from its forwarding the state to its receiving this torque, µs
+    /// (saturated at `u32::MAX`): the network's and the remote side's part of the round trip.
+    pub bridge_wait_us: u32,
     /// Joint torques to hold over the period, N m (entries past `joints` are zero).
     pub tau: [f64; MAX_JOINTS],
 }
@@ -186,7 +188,7 @@ impl TorqueSample {
             publish_time_ns: 0,
             compute_time_ns,
             joints: tau.len().min(MAX_JOINTS) as u32,
-            reserved: 0,
+            bridge_wait_us: 0,
             tau: wire_array(tau),
         }
     }

@@ -1,0 +1,103 @@
+//! Liveness across the bridge (docs/wire.md, rule 8).
+//!
+//! Each bridge watches the node of its local peer (`armhil-plant.<prefix>` on the plant's
+//! host, `armhil-controller.<prefix>` on the controller's) and tells the far bridge every
+//! 100 ms; the far bridge holds a node of that name in its domain while the peer is alive and
+//! drops it when the peer is dead or gone, so the local liveness checks see the far peer. When
+//! the link is down, the last word stands: the far peer counts as alive (busy), the run
+//! faults and brakes on missed deadlines as it would for a stalled local controller, and goes
+//! on when the link comes back.
+
+use std::time::{Duration, Instant};
+
+use armhil::timing::stop_requested;
+use armhil::transport::{hold_presence, peer_state, PeerState, Presence};
+use armhil::wire::ABI_VERSION;
+use zenoh::Wait;
+
+use crate::link::{self, SampleQueue};
+
+/// How often the local peer is looked up and told (a node-list scan takes 0.2 to 2.5 ms).
+const PERIOD: Duration = Duration::from_millis(100);
+
+/// A presence message: the sender's wire ABI (u32, little-endian) and whether its peer is
+/// alive (1) or not (0).
+fn message(alive: bool) -> [u8; 5] {
+    let abi = ABI_VERSION.to_le_bytes();
+    [abi[0], abi[1], abi[2], abi[3], u8::from(alive)]
+}
+
+/// (the far bridge's ABI, whether its peer is alive), from a presence message.
+fn parse(bytes: &[u8]) -> Option<(u32, bool)> {
+    let abi = u32::from_le_bytes(bytes.get(..4)?.try_into().ok()?);
+    Some((abi, *bytes.get(4)? == 1))
+}
+
+/// What one side watches and mirrors.
+pub struct Roles {
+    pub domain: String,
+    /// The local peer's node name, watched.
+    pub local_peer: String,
+    /// The far peer's node name, held while it is alive.
+    pub far_peer: String,
+}
+
+/// Runs until a stop is requested: watches the local peer and tells `publisher`, mirrors
+/// what `queue` says of the far one. Prints each change.
+pub fn run(roles: &Roles, publisher: &zenoh::pubsub::Publisher<'static>, queue: &SampleQueue) {
+    let mut mirror: Option<Presence> = None;
+    let mut local_alive = None;
+    let mut abi_warned = false;
+    let mut last_sent = Instant::now() - PERIOD;
+    while !stop_requested() {
+        if last_sent.elapsed() >= PERIOD {
+            let alive = peer_state(&roles.domain, &roles.local_peer) == PeerState::Alive;
+            if local_alive != Some(alive) {
+                let word = if alive { "up" } else { "not running" };
+                eprintln!("armhil-bridge: local {} is {word}", roles.local_peer);
+                local_alive = Some(alive);
+            }
+            let _ = publisher.put(message(alive).as_slice()).wait();
+            last_sent = Instant::now();
+        }
+        let Some(sample) = link::next(queue, PERIOD / 4) else {
+            continue;
+        };
+        match parse(&sample.payload().to_bytes()) {
+            Some((abi, _)) if abi != ABI_VERSION => {
+                if !abi_warned {
+                    eprintln!("armhil-bridge: the far bridge speaks armhil wire ABI {abi}, this one {ABI_VERSION}: no sample passes between them; run bridges of the same armhil version");
+                    abi_warned = true;
+                }
+            }
+            Some((_, true)) if mirror.is_none() => {
+                match hold_presence(&roles.domain, &roles.far_peer) {
+                    Ok(node) => {
+                        eprintln!("armhil-bridge: far {} is up", roles.far_peer);
+                        mirror = Some(node);
+                    }
+                    Err(e) => eprintln!("armhil-bridge: cannot mirror {}: {e}", roles.far_peer),
+                }
+            }
+            Some((_, false)) if mirror.is_some() => {
+                eprintln!("armhil-bridge: far {} has stopped", roles.far_peer);
+                mirror = None;
+            }
+            Some(_) => {}
+            None => eprintln!("armhil-bridge: a malformed presence message was ignored"),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presence_messages_carry_the_abi_and_the_state() {
+        assert_eq!(parse(&message(true)), Some((ABI_VERSION, true)));
+        assert_eq!(parse(&message(false)), Some((ABI_VERSION, false)));
+        assert_eq!(parse(&[1, 0, 0, 0, 1]), Some((1, true)));
+        assert_eq!(parse(&[2, 0, 0]), None);
+    }
+}

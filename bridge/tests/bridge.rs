@@ -1,0 +1,583 @@
+//! Two "hosts" on one machine: the plant's iceoryx2 domain and the controller's, joined by two
+//! armhil-bridge processes over Zenoh on loopback. Each test has its own domains, prefix,
+//! port and output folder, runs alone (`SERIAL`) and leaves nothing in /dev/shm.
+
+#[path = "../../tests/common/domain.rs"]
+mod domain;
+#[path = "../../tests/common/trajectory_csv.rs"]
+#[allow(dead_code)]
+mod trajectory_csv;
+
+use std::net::TcpListener;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use iceoryx2::prelude::*;
+use serde_json::Value;
+
+static SERIAL: Mutex<()> = Mutex::new(());
+const LIMIT: Duration = Duration::from_secs(90);
+
+/// A binary of the workspace: armhil-bridge, and the main package's beside it (the test
+/// command builds the whole workspace).
+fn bin(name: &str) -> PathBuf {
+    let path = Path::new(env!("CARGO_BIN_EXE_armhil-bridge"))
+        .parent()
+        .unwrap()
+        .join(name);
+    assert!(
+        path.exists(),
+        "{} is missing: build the workspace first (cargo build --release --workspace)",
+        path.display()
+    );
+    path
+}
+
+/// A free loopback port (bound, then released for the bridge to take).
+fn free_port() -> u16 {
+    TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+/// The two hosts of one test.
+struct Hosts {
+    plant_domain: String,
+    controller_domain: String,
+    prefix: String,
+    port: u16,
+    out: PathBuf,
+}
+
+impl Hosts {
+    fn new(tag: &str) -> Self {
+        let pid = std::process::id();
+        let out = std::env::temp_dir().join(format!("armhil-bridge-{tag}-{pid}"));
+        let _ = std::fs::remove_dir_all(&out);
+        std::fs::create_dir_all(&out).unwrap();
+        Hosts {
+            plant_domain: format!("abrp{pid}{tag}_"),
+            controller_domain: format!("abrc{pid}{tag}_"),
+            prefix: format!("bridge-{tag}"),
+            port: free_port(),
+            out,
+        }
+    }
+
+    fn endpoint(&self) -> String {
+        format!("tcp/127.0.0.1:{}", self.port)
+    }
+
+    /// The plant-side bridge (it connects; the controller-side one listens, so that a
+    /// restarted plant-side bridge needs no port of its own).
+    fn plant_bridge(&self) -> Child {
+        self.bridge("plant", &self.plant_domain, "--connect", "plant")
+    }
+
+    fn controller_bridge(&self) -> Child {
+        self.bridge(
+            "controller",
+            &self.controller_domain,
+            "--listen",
+            "controller",
+        )
+    }
+
+    fn bridge(&self, side: &str, domain: &str, how: &str, name: &str) -> Child {
+        Command::new(bin("armhil-bridge"))
+            .args(["--side", side, "--domain", domain, "--prefix", &self.prefix])
+            .args([how, &self.endpoint()])
+            .args(["--progress-s", "0", "--summary-json"])
+            .arg(self.out.join(format!("{name}-bridge.json")))
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    }
+
+    fn plant(&self, extra: &[&str]) -> Child {
+        self.plant_at("run", extra)
+    }
+
+    /// A plant writing its run folder at `<out>/<folder>` (a folder serves one run).
+    fn plant_at(&self, folder: &str, extra: &[&str]) -> Child {
+        Command::new(bin("armhil-plant"))
+            .args(["--domain", &self.plant_domain, "--prefix", &self.prefix])
+            .arg("--out")
+            .arg(self.out.join(folder))
+            .args(extra)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    }
+
+    fn controller(&self, extra: &[&str]) -> Child {
+        Command::new(bin("armhil-controller"))
+            .args([
+                "--domain",
+                &self.controller_domain,
+                "--prefix",
+                &self.prefix,
+            ])
+            .args(extra)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    }
+
+    fn report(&self) -> Value {
+        let text = std::fs::read_to_string(self.out.join("run/report.json")).expect("report.json");
+        serde_json::from_str(&text).unwrap()
+    }
+}
+
+impl Drop for Hosts {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.out);
+        for domain in [&self.plant_domain, &self.controller_domain] {
+            armhil::transport::cleanup_dead_nodes(domain);
+            domain::remove_domain(domain);
+            for dir in ["/dev/shm", "/tmp/iceoryx2"] {
+                remove_matching(Path::new(dir), domain);
+            }
+        }
+    }
+}
+
+fn remove_matching(dir: &Path, needle: &str) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let path = entry.path();
+        if path.is_dir() {
+            remove_matching(&path, needle);
+        } else if path
+            .file_name()
+            .is_some_and(|n| n.to_string_lossy().contains(needle))
+        {
+            let _ = std::fs::remove_file(path);
+        }
+    }
+}
+
+/// Waits for `child` to exit (killing it and failing after `limit`).
+fn finish(mut child: Child, limit: Duration) -> Output {
+    let started = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if started.elapsed() > limit {
+            let _ = child.kill();
+            let out = child.wait_with_output().unwrap();
+            panic!(
+                "process did not finish in {limit:?}; stderr:\n{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
+/// SIGINT to a bridge, then its output (it must stop cleanly, exit 0).
+fn stop(bridge: Child) -> Output {
+    // SAFETY: signalling our own child.
+    unsafe { libc::kill(bridge.id() as i32, libc::SIGINT) };
+    let out = finish(bridge, Duration::from_secs(20));
+    assert!(out.status.success(), "bridge: {}", stderr(&out));
+    out
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).to_string()
+}
+
+/// A latency row of the report by name.
+fn latency<'a>(report: &'a Value, name: &str) -> &'a Value {
+    report["latency"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|l| l["name"] == name)
+        .unwrap_or_else(|| panic!("no {name} row in {report}"))
+}
+
+/// Runs `armhil sim` of the default scenario and asserts that the plant's recording holds its
+/// rows bit for bit.
+fn assert_bit_identical_to_sim(hosts: &Hosts, run: &str) {
+    let sim_dir = hosts.out.join(format!("sim-{run}"));
+    let out = Command::new(bin("armhil"))
+        .args(["sim", "--no-plots", "--out"])
+        .arg(&sim_dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "armhil sim: {}", stderr(&out));
+    let hil_csv = hosts.out.join(run).join("trajectory.csv");
+    let hil = trajectory_csv::read_trajectory_csv(&hil_csv).unwrap();
+    let sim = trajectory_csv::read_trajectory_csv(&sim_dir.join("trajectory.csv")).unwrap();
+    assert_eq!(hil.rows.len(), sim.rows.len(), "row count");
+    assert_eq!(&hil.columns[..sim.columns.len()], &sim.columns[..]);
+    for (k, (a, b)) in hil.rows.iter().zip(&sim.rows).enumerate() {
+        for (c, (x, y)) in a.iter().zip(b).enumerate() {
+            assert!(
+                x.to_bits() == y.to_bits(),
+                "row {k} column {}: {x} vs {y}",
+                sim.columns[c]
+            );
+        }
+    }
+}
+
+#[test]
+fn lockstep_through_two_bridges_is_bit_identical_to_the_offline_run() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let hosts = Hosts::new("lockstep");
+    let controller_bridge = hosts.controller_bridge();
+    let plant_bridge = hosts.plant_bridge();
+    // The run token crosses too: the plant counts only torques that carry it.
+    let plant = hosts.plant(&["--mode", "lockstep", "--run-token", "4711"]);
+    let controller = hosts.controller(&["--mode", "lockstep", "--run-token", "4711"]);
+    let c = finish(controller, LIMIT);
+    let p = finish(plant, LIMIT);
+    assert!(p.status.success(), "plant: {}", stderr(&p));
+    assert!(c.status.success(), "controller: {}", stderr(&c));
+    assert_bit_identical_to_sim(&hosts, "run");
+    let report = hosts.report();
+    assert_eq!(report["mode"], "lockstep");
+    assert_eq!(report["invalid_torques"], 0, "{report}");
+    let answered = report["answered"].as_u64().unwrap();
+    assert_eq!(answered, 2001);
+    assert_eq!(latency(&report, "bridge_remote")["count"], answered);
+    let pb = stop(plant_bridge);
+    let cb = stop(controller_bridge);
+    assert!(stderr(&pb).contains("link up"), "{}", stderr(&pb));
+    let summary: Value = serde_json::from_str(
+        &std::fs::read_to_string(hosts.out.join("plant-bridge.json")).unwrap(),
+    )
+    .unwrap();
+    assert!(
+        summary["in"]["relayed"].as_u64().unwrap() >= answered,
+        "{summary}"
+    );
+    assert_eq!(summary["in"]["malformed"], 0);
+    assert!(stderr(&cb).contains("far armhil-plant.bridge-lockstep is up"));
+}
+
+/// The repository's root (examples, include, python).
+fn repo() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap()
+}
+
+/// The C and Python clients (libarmhil.so) run unchanged on the controller's host: in
+/// lockstep each one's run is the offline run, bit for bit.
+#[test]
+fn the_c_and_python_examples_drive_the_plant_through_the_bridges() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let hosts = Hosts::new("clients");
+    let lib_dir = bin("libarmhil.so").parent().unwrap().to_path_buf();
+    let c_exe = hosts.out.join("ctc_controller_c");
+    let status = Command::new("gcc")
+        .args(["-O2", "-Wall", "-Wextra", "-Werror", "-o"])
+        .arg(&c_exe)
+        .arg(repo().join("examples/c/ctc_controller.c"))
+        .arg(format!("-I{}", repo().join("include").display()))
+        .arg(format!("-L{}", lib_dir.display()))
+        .arg("-larmhil")
+        .arg(format!("-Wl,-rpath,{}", lib_dir.display()))
+        .arg("-lm")
+        .status()
+        .expect("gcc runs");
+    assert!(status.success(), "gcc failed");
+    let mut c = Command::new(&c_exe);
+    c.args([&hosts.prefix, &hosts.controller_domain]);
+    let mut py = Command::new("python3");
+    py.arg(repo().join("examples/python/ctc_controller.py"))
+        .args([&hosts.prefix, &hosts.controller_domain])
+        .env("PYTHONPATH", repo().join("python"))
+        .env("ARMHIL_LIB", bin("libarmhil.so"));
+    let controller_bridge = hosts.controller_bridge();
+    let plant_bridge = hosts.plant_bridge();
+    for (run, mut client) in [("c", c), ("python", py)] {
+        let plant = hosts.plant_at(run, &["--mode", "lockstep"]);
+        let client = client
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let c = finish(client, LIMIT);
+        let p = finish(plant, LIMIT);
+        assert!(p.status.success(), "{run}: plant: {}", stderr(&p));
+        assert!(c.status.success(), "{run}: client: {}", stderr(&c));
+        assert_bit_identical_to_sim(&hosts, run);
+    }
+    stop(plant_bridge);
+    stop(controller_bridge);
+}
+
+/// A realtime run across the bridges completes with its report, and the report splits the
+/// round trip into the hops the plant-side bridge sees. (Whether a loaded 2-core machine
+/// keeps a 500 µs deadline through six processes is not what this asserts: `--require 0`.)
+#[test]
+fn a_realtime_run_through_the_bridges_reports_the_hops() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let hosts = Hosts::new("realtime");
+    let controller_bridge = hosts.controller_bridge();
+    let plant_bridge = hosts.plant_bridge();
+    let plant = hosts.plant(&["--duration", "3", "--require", "0"]);
+    let controller = hosts.controller(&[]);
+    let c = finish(controller, LIMIT);
+    let p = finish(plant, LIMIT);
+    assert!(c.status.success(), "controller: {}", stderr(&c));
+    let report = hosts.report();
+    // PASS (exit 0), or FAIL (exit 1) when a loaded machine kept even the recorder from
+    // keeping up; never anything else, and the exit code says what the report says.
+    let expected = if report["verdict"] == "PASS" { 0 } else { 1 };
+    assert!(
+        report["verdict"] == "PASS" || report["verdict"] == "FAIL",
+        "{report}"
+    );
+    assert_eq!(
+        p.status.code(),
+        Some(expected),
+        "plant: {}\n{report}",
+        stderr(&p)
+    );
+    assert_eq!(report["ticks"], 3001);
+    assert_eq!(report["invalid_torques"], 0);
+    let answered = report["answered"].as_u64().unwrap();
+    assert!(answered > 1500, "most ticks are answered: {report}");
+    let round_trip = latency(&report, "round_trip");
+    let remote = latency(&report, "bridge_remote");
+    let local = latency(&report, "bridge_local_hops");
+    assert_eq!(remote["count"], round_trip["count"]);
+    assert_eq!(local["count"], round_trip["count"]);
+    let p50 = |row: &Value| row["p50_us"].as_f64().unwrap();
+    assert!(p50(remote) > 0.0 && p50(local) > 0.0);
+    assert!(
+        p50(remote) <= p50(round_trip) && p50(local) <= p50(round_trip),
+        "each part is below the whole: {report}"
+    );
+    assert!(
+        std::fs::read_to_string(hosts.out.join("run/bridge_remote.hgrm")).is_ok(),
+        "the split is written as histograms too"
+    );
+    stop(plant_bridge);
+    stop(controller_bridge);
+}
+
+/// A scenario file: the default one with the controller's patience for a silent plant raised,
+/// so that it waits out a bridge's restart.
+fn patient_scenario(hosts: &Hosts) -> PathBuf {
+    let path = hosts.out.join("patient.toml");
+    let text = format!(
+        "{}\n[hil]\nplant_timeout_ms = 20000\n",
+        armhil::scenario::DEFAULT_SCENARIO_TOML
+    );
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn killing_the_plant_side_bridge_faults_the_plant_and_a_new_one_resumes_the_run() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let hosts = Hosts::new("kill");
+    let scenario = patient_scenario(&hosts);
+    let scenario = scenario.to_str().unwrap();
+    let controller_bridge = hosts.controller_bridge();
+    let mut plant_bridge = hosts.plant_bridge();
+    let plant = hosts.plant(&[scenario, "--duration", "10", "--require", "0"]);
+    let controller = hosts.controller(&[scenario, "--duration", "10"]);
+    std::thread::sleep(Duration::from_secs(3));
+    plant_bridge.kill().unwrap(); // SIGKILL: no cleanup, its shared memory stays behind
+    let _ = plant_bridge.wait();
+    std::thread::sleep(Duration::from_millis(800));
+    let plant_bridge = hosts.plant_bridge();
+    let c = finish(controller, LIMIT);
+    let p = finish(plant, LIMIT);
+    assert!(c.status.success(), "controller: {}", stderr(&c));
+    let report = hosts.report();
+    let counters = &report;
+    assert!(
+        counters["faults_entered"].as_u64().unwrap() >= 1,
+        "{report}"
+    );
+    assert!(
+        counters["faulted_ticks"].as_u64().unwrap() >= 100,
+        "{report}"
+    );
+    assert!(counters["resumed"].as_u64().unwrap() >= 1, "{report}");
+    let plant_err = stderr(&p);
+    assert!(plant_err.contains("resuming"), "{plant_err}");
+    assert_eq!(report["ticks"], 10001);
+    // Answers before the kill and after the restart: well over the 3 s before it.
+    assert!(counters["answered"].as_u64().unwrap() > 5000, "{report}");
+    stop(plant_bridge);
+    stop(controller_bridge);
+}
+
+/// Liveness crosses: a lockstep plant whose remote controller is killed ends its run
+/// (`lockstep_controller_gone`) instead of waiting for ever, and a controller whose remote
+/// plant is killed exits.
+#[test]
+fn the_death_of_either_peer_is_seen_on_the_other_host() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let hosts = Hosts::new("liveness");
+    let controller_bridge = hosts.controller_bridge();
+    let plant_bridge = hosts.plant_bridge();
+    let plant = hosts.plant(&["--mode", "lockstep", "--duration", "600"]);
+    let mut controller = hosts.controller(&["--mode", "lockstep", "--duration", "600"]);
+    std::thread::sleep(Duration::from_secs(2));
+    controller.kill().unwrap();
+    let _ = controller.wait();
+    let p = finish(plant, LIMIT);
+    assert_eq!(p.status.code(), Some(1), "plant: {}", stderr(&p));
+    assert_eq!(hosts.report()["stop_reason"], "lockstep_controller_gone");
+
+    let mut plant = hosts.plant_at("second", &["--duration", "600", "--require", "0"]);
+    let controller = hosts.controller(&["--duration", "600"]);
+    std::thread::sleep(Duration::from_secs(2));
+    plant.kill().unwrap();
+    let _ = plant.wait();
+    let c = finish(controller, LIMIT);
+    let text = stderr(&c);
+    assert!(
+        !c.status.success(),
+        "the controller reports its plant's death: {text}"
+    );
+    assert!(text.contains("died"), "{text}");
+    stop(plant_bridge);
+    stop(controller_bridge);
+}
+
+/// A v1 torque sample: 6 joints, 80 bytes, the old type name.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, ZeroCopySend)]
+#[type_name("armhil.TorqueSample.v1")]
+struct TorqueSampleV1 {
+    abi_version: u32,
+    flags: u32,
+    seq: u64,
+    publish_time_ns: u64,
+    compute_time_ns: u64,
+    tau: [f64; 6],
+}
+
+/// On the controller's host the bridge holds the prefix's services as the plant would: a peer
+/// of the old wire is refused there, and a torque that claims another ABI in the v2 layout
+/// crosses but is counted invalid by the plant, never applied.
+#[test]
+fn a_peer_of_another_wire_version_is_refused_across_the_bridge() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let hosts = Hosts::new("abi");
+    let controller_bridge = hosts.controller_bridge();
+    let plant_bridge = hosts.plant_bridge();
+    let plant = hosts.plant(&["--duration", "2", "--require", "0"]);
+
+    let config = armhil::transport::domain_config(&hosts.controller_domain).unwrap();
+    let node = NodeBuilder::new()
+        .config(&config)
+        .create::<ipc::Service>()
+        .unwrap();
+    let service = ServiceName::new(&format!("armhil/{}/torque", hosts.prefix)).unwrap();
+    let started = Instant::now();
+    let refusal = loop {
+        match node
+            .service_builder(&service)
+            .publish_subscribe::<TorqueSampleV1>()
+            .subscriber_max_buffer_size(4)
+            .history_size(0)
+            .max_publishers(1)
+            .max_subscribers(4)
+            .max_nodes(8)
+            .open()
+        {
+            Err(e) if format!("{e:?}").contains("DoesNotExist") => {
+                assert!(
+                    started.elapsed() < LIMIT,
+                    "the bridge never created the service"
+                );
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            other => break other,
+        }
+    };
+    let refusal = match refusal {
+        Ok(_) => panic!("a v1 peer must be refused"),
+        Err(e) => format!("{e:?}"),
+    };
+    assert!(refusal.contains("IncompatibleTypes"), "{refusal}");
+    drop(node);
+
+    let endpoint = armhil::transport::ControllerEndpoint::open(
+        &hosts.controller_domain,
+        &hosts.prefix,
+        0,
+        None,
+    )
+    .unwrap();
+    let mut answered = 0;
+    loop {
+        let wait = endpoint.wait_state(None, armhil::timing::monotonic_ns() + 5_000_000_000, false);
+        let Some((state, _)) = wait.sample else {
+            break;
+        };
+        let mut torque = armhil::wire::TorqueSample::answer(state.seq, &[0.0; 6], 0);
+        torque.abi_version = 1;
+        endpoint.publish_torque(torque).unwrap();
+        answered += 1;
+        if state.flags & armhil::wire::plant_flags::STOPPING != 0 {
+            break;
+        }
+    }
+    drop(endpoint);
+    let p = finish(plant, LIMIT);
+    assert!(
+        answered > 100,
+        "the controller got states across: {answered}"
+    );
+    let report = hosts.report();
+    assert_eq!(p.status.code(), Some(1), "{}", stderr(&p));
+    assert_eq!(report["verdict"], "FAIL");
+    assert_eq!(report["answered"], 0, "{report}");
+    assert!(
+        report["invalid_torques"].as_u64().unwrap() > 100,
+        "{report}"
+    );
+    stop(plant_bridge);
+    stop(controller_bridge);
+}
+
+#[test]
+fn bad_arguments_are_named() {
+    let run = |args: &[&str]| {
+        let out = Command::new(bin("armhil-bridge"))
+            .args(args)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        stderr(&out)
+    };
+    let text = run(&["--side", "plant", "--prefix", "p1"]);
+    assert!(text.contains("--listen or --connect"), "{text}");
+    let text = run(&["--side", "plant", "--connect", "127.0.0.1:7447"]);
+    assert!(
+        text.contains("\"127.0.0.1:7447\"") && text.contains("tcp/HOST:PORT"),
+        "{text}"
+    );
+    let text = run(&[
+        "--side",
+        "plant",
+        "--prefix",
+        "a/b",
+        "--listen",
+        "tcp/127.0.0.1:1",
+    ]);
+    assert!(text.contains("--prefix"), "{text}");
+    let text = run(&["--side", "robot", "--listen", "tcp/127.0.0.1:1"]);
+    assert!(text.contains("robot"), "{text}");
+}

@@ -1,0 +1,160 @@
+//! Ports for a relay (armhil-bridge): one direction of the wire, taken and given as is.
+//!
+//! A relay stands in for the far peer: on the plant's host it subscribes to states and
+//! publishes torques (the controller's ports), on the controller's host the reverse. Samples
+//! pass unchanged but for what the relay owns (the publish time in its domain, and on the
+//! plant's host the wait it measured); the plant and controllers check them as they would a
+//! local peer's. Each direction has a node of its own, so that each lives on the thread that
+//! uses it (iceoryx2's ipc ports stay on one thread).
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+
+use super::{listener, notifier, publisher, subscriber, Services, TransportSetupError, WireError};
+use crate::wire::{StateSample, TorqueSample, EVENT_PEER_DEAD};
+
+/// Samples from the local peer: a subscriber and the listener its wake-ups arrive on.
+pub struct Inbound<T: std::fmt::Debug + ZeroCopySend + 'static> {
+    _node: Node<ipc::Service>,
+    subscriber: Subscriber<ipc::Service, T, ()>,
+    listener: Listener<ipc::Service>,
+    listener_fd: i32,
+}
+
+/// Samples to the local peer: a publisher and the notifier that wakes the peer. Thread-safe
+/// (`ipc_threadsafe`: its own state behind a mutex of this process's, never shared with the
+/// peer), so that Zenoh's receive thread publishes a sample the moment it arrives.
+pub struct Outbound<T: std::fmt::Debug + ZeroCopySend + 'static> {
+    _node: Node<ipc_threadsafe::Service>,
+    publisher: Publisher<ipc_threadsafe::Service, T, ()>,
+    notifier: Notifier<ipc_threadsafe::Service>,
+}
+
+/// The plant's states, on the plant's host.
+pub fn inbound_states(
+    domain: &str,
+    prefix: &str,
+    node_name: &str,
+) -> Result<Inbound<StateSample>, TransportSetupError> {
+    let sv = Services::<ipc::Service>::open(domain, prefix, node_name)?;
+    let subscriber = subscriber(&sv.state, &sv.names.state)?;
+    let (listener, listener_fd) = listener(&sv.state_ready, &sv.names.state_ready)?;
+    Ok(Inbound {
+        _node: sv.node,
+        subscriber,
+        listener,
+        listener_fd,
+    })
+}
+
+/// The controller's torques, on the controller's host.
+pub fn inbound_torques(
+    domain: &str,
+    prefix: &str,
+    node_name: &str,
+) -> Result<Inbound<TorqueSample>, TransportSetupError> {
+    let sv = Services::<ipc::Service>::open(domain, prefix, node_name)?;
+    let subscriber = subscriber(&sv.torque, &sv.names.torque)?;
+    let (listener, listener_fd) = listener(&sv.torque_ready, &sv.names.torque_ready)?;
+    Ok(Inbound {
+        _node: sv.node,
+        subscriber,
+        listener,
+        listener_fd,
+    })
+}
+
+/// Torques to the plant, on the plant's host: the prefix's one torque publisher (refused
+/// when a local controller already holds it).
+pub fn outbound_torques(
+    domain: &str,
+    prefix: &str,
+    node_name: &str,
+) -> Result<Outbound<TorqueSample>, TransportSetupError> {
+    let sv = Services::<ipc_threadsafe::Service>::open(domain, prefix, node_name)?;
+    let taken = TransportSetupError::SecondController {
+        prefix: prefix.to_string(),
+    };
+    Ok(Outbound {
+        publisher: publisher(&sv.torque, &sv.names.torque, taken)?,
+        notifier: notifier(&sv.torque_ready, &sv.names.torque_ready)?,
+        _node: sv.node,
+    })
+}
+
+/// States to the controllers, on the controller's host: the prefix's one state publisher
+/// (refused when a local plant already holds it).
+pub fn outbound_states(
+    domain: &str,
+    prefix: &str,
+    node_name: &str,
+) -> Result<Outbound<StateSample>, TransportSetupError> {
+    let sv = Services::<ipc_threadsafe::Service>::open(domain, prefix, node_name)?;
+    let taken = TransportSetupError::SecondPlant {
+        prefix: prefix.to_string(),
+    };
+    Ok(Outbound {
+        publisher: publisher(&sv.state, &sv.names.state, taken)?,
+        notifier: notifier(&sv.state_ready, &sv.names.state_ready)?,
+        _node: sv.node,
+    })
+}
+
+impl<T: std::fmt::Debug + ZeroCopySend + Copy + 'static> Inbound<T> {
+    /// Blocks until the peer signals (or `timeout_ns` passes, or a stop is requested by a
+    /// signal); returns whether a peer-dead event arrived. Samples are then taken with
+    /// [`Inbound::receive`].
+    pub fn wait(&self, timeout_ns: u64) -> bool {
+        let timeout = libc::timespec {
+            tv_sec: (timeout_ns / 1_000_000_000) as libc::time_t,
+            tv_nsec: (timeout_ns % 1_000_000_000) as libc::c_long,
+        };
+        let mut poll = libc::pollfd {
+            fd: self.listener_fd,
+            events: libc::POLLIN,
+            revents: 0,
+        };
+        let mut peer_dead = false;
+        // SAFETY: one valid pollfd and timespec; no signal mask change.
+        if unsafe { libc::ppoll(&mut poll, 1, &timeout, std::ptr::null()) } > 0 {
+            let _ = self.listener.try_wait(|activation| {
+                peer_dead |= activation.id.as_value() == EVENT_PEER_DEAD;
+            });
+        }
+        peer_dead
+    }
+
+    /// The oldest sample not taken yet.
+    #[inline]
+    pub fn receive(&self) -> Option<T> {
+        match self.subscriber.receive() {
+            Ok(Some(sample)) => Some(*sample),
+            _ => None,
+        }
+    }
+}
+
+impl<T: std::fmt::Debug + ZeroCopySend + 'static> Outbound<T> {
+    /// Publishes `sample` unchanged (zero copy into the loaned sample) and wakes the peer.
+    #[inline]
+    pub fn publish(&self, sample: T) -> Result<(), WireError> {
+        super::publish(&self.publisher, &self.notifier, sample)
+    }
+}
+
+/// A node that only carries a name: a relay holds `armhil-plant.<prefix>` or
+/// `armhil-controller.<prefix>` while the far peer of that name is alive, so that the
+/// liveness checks of the local side (docs/wire.md, rule 8) see the far peer.
+pub struct Presence {
+    _node: Node<ipc::Service>,
+}
+
+/// Holds a node called `name` in `domain` until the [`Presence`] is dropped.
+pub fn hold_presence(domain: &str, name: &str) -> Result<Presence, TransportSetupError> {
+    Ok(Presence {
+        _node: super::node::<ipc::Service>(name, domain)?,
+    })
+}
