@@ -7,7 +7,8 @@
 //! own, joined by a veth pair, and repeats the three for each link below (netem on both ends,
 //! so the delay is each way); only addresses inside those namespaces are used, and the
 //! namespaces go when the bench ends (also on Ctrl-C or a failure). `--seconds S` sets the
-//! length of each measurement (default 10). The markdown table is printed and written to
+//! length of each measurement (default 10), `--rounds R` how often each is repeated (default 3,
+//! alternating; the table gives medians). The markdown table is printed and written to
 //! `target/bench-report/remote.md`.
 //!
 //! Each ping-pong is paced at 1 kHz (296-byte ping, 168-byte answer: a state and a torque),
@@ -83,6 +84,11 @@ fn main() {
         .position(|a| a == "--seconds")
         .map(|i| args[i + 1].parse().expect("--seconds N"))
         .unwrap_or(10);
+    let rounds: usize = args
+        .iter()
+        .position(|a| a == "--rounds")
+        .map(|i| args[i + 1].parse().expect("--rounds N"))
+        .unwrap_or(3);
     let netns = args.iter().any(|a| a == "--netns");
     let _pm_qos = armhil::timing::apply_rt(&RtOptions {
         cpu_dma_latency_zero: true,
@@ -97,9 +103,9 @@ fn main() {
         if armhil::timing::stop_requested() {
             break;
         }
-        rows.extend(measure(link, &sides, seconds, i == 0));
+        rows.extend(measure(link, &sides, seconds, rounds, i == 0));
     }
-    let table = markdown(&rows, seconds);
+    let table = markdown(&rows, seconds, rounds);
     println!("{table}");
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/bench-report");
     let _ = std::fs::create_dir_all(&dir);
@@ -253,7 +259,7 @@ impl Ports {
 
 /// The rows of one link: the floors, armhil with the bridges on their peers' cores (the
 /// default), and with `placements`, armhil with the bridges unpinned too (same floors).
-fn measure(link: &Link, sides: &Sides, seconds: u64, placements: bool) -> Vec<Row> {
+fn measure(link: &Link, sides: &Sides, seconds: u64, rounds: usize, placements: bool) -> Vec<Row> {
     let name = link.name;
     let ports = Ports::new(&sides.controller_addr, link.emulated.is_some());
     let mut emulator = link.emulated.map(|(delay, jitter, loss)| {
@@ -269,33 +275,43 @@ fn measure(link: &Link, sides: &Sides, seconds: u64, placements: bool) -> Vec<Ro
         std::thread::sleep(Duration::from_millis(200));
         child
     });
-    eprintln!("remote bench: {name}: UDP ping-pong ({seconds} s)");
     let count = (seconds * 1000).to_string();
-    let udp = ping_pong(
-        sides,
-        &strings(&["--role", "udp-echo", &ports.udp_server]),
-        &strings(&["--role", "udp-ping", &ports.udp_client, &count]),
-    );
-    eprintln!("remote bench: {name}: Zenoh ping-pong");
-    let zenoh = ping_pong(
-        sides,
-        &strings(&["--role", "zenoh-echo", &ports.zenoh_server]),
-        &strings(&["--role", "zenoh-ping", &ports.zenoh_client, &count]),
-    );
-    eprintln!("remote bench: {name}: armhil through two bridges");
+    let deadline = deadline_us(link);
+    let (mut udp, mut zenoh, mut pinned, mut unpinned) = (vec![], vec![], vec![], vec![]);
+    // Rounds alternate the measurements, so that a slow spell of the shared host falls on
+    // all of them; each number is the median over the rounds.
+    for round in 1..=rounds {
+        eprintln!(
+            "remote bench: {name}: round {round}/{rounds}: UDP, Zenoh, armhil ({seconds} s each)"
+        );
+        udp.push(ping_pong(
+            sides,
+            &strings(&["--role", "udp-echo", &ports.udp_server]),
+            &strings(&["--role", "udp-ping", &ports.udp_client, &count]),
+        ));
+        zenoh.push(ping_pong(
+            sides,
+            &strings(&["--role", "zenoh-echo", &ports.zenoh_server]),
+            &strings(&["--role", "zenoh-ping", &ports.zenoh_client, &count]),
+        ));
+        pinned.push(through_bridges(sides, &ports, seconds, true, deadline));
+        if placements {
+            unpinned.push(through_bridges(sides, &ports, seconds, false, deadline));
+        }
+    }
+    let (udp, zenoh) = (median(&udp), median(&zenoh));
     let mut rows = vec![Row {
         link: name.to_string(),
         udp: udp.clone(),
         zenoh: zenoh.clone(),
-        armhil: through_bridges(sides, &ports, seconds, true, deadline_us(link)),
+        armhil: median(&pinned),
     }];
     if placements {
-        eprintln!("remote bench: {name}: armhil through two unpinned bridges");
         rows.push(Row {
             link: format!("{name}, bridges unpinned"),
             udp,
             zenoh,
-            armhil: through_bridges(sides, &ports, seconds, false, deadline_us(link)),
+            armhil: median(&unpinned),
         });
     }
     if let Some(child) = emulator.as_mut() {
@@ -303,6 +319,28 @@ fn measure(link: &Link, sides: &Sides, seconds: u64, placements: bool) -> Vec<Ro
         let _ = child.wait();
     }
     rows
+}
+
+/// The median of each number over `runs` (objects field by field; anything else from the
+/// first run).
+fn median(runs: &[Value]) -> Value {
+    match &runs[0] {
+        Value::Object(first) => Value::Object(
+            first
+                .keys()
+                .map(|k| {
+                    let field: Vec<Value> = runs.iter().map(|r| r[k].clone()).collect();
+                    (k.clone(), median(&field))
+                })
+                .collect(),
+        ),
+        Value::Number(_) => {
+            let mut xs: Vec<f64> = runs.iter().filter_map(Value::as_f64).collect();
+            xs.sort_by(f64::total_cmp);
+            json!(xs[xs.len() / 2])
+        }
+        other => other.clone(),
+    }
 }
 
 /// Starts the echo on the controller's side, runs the pinger on the plant's, returns its JSON.
@@ -503,13 +541,14 @@ fn us(v: &Value, key: &str) -> String {
 fn ratio(a: &Value, b: &Value, key: &str, compliance: f64) -> String {
     match (a[key].as_f64(), b[key].as_f64()) {
         (Some(x), Some(y)) if y > 0.0 && compliance >= 99.0 => format!("{:.2}", x / y),
+        (Some(x), Some(y)) if y > 0.0 && compliance >= 90.0 => format!("{:.2}*", x / y),
         _ => "-".into(),
     }
 }
 
-fn markdown(rows: &[Row], seconds: u64) -> String {
+fn markdown(rows: &[Row], seconds: u64, rounds: usize) -> String {
     let mut t = format!(
-        "Paced 1 kHz round trips, {seconds} s each, µs (p50 / p99 / p99.9). armhil: the plant's round trip of the answers in time (the ratio is given where compliance is at least 99 %); the bridge's wait counts every answer.\n\n\
+        "Paced 1 kHz round trips, µs (p50 / p99 / p99.9): the median of {rounds} rounds of {seconds} s, the measurements alternating. armhil: the plant's round trip of the answers in time (a ratio marked * leaves out the late answers of a run below 99 % compliance; none is given below 90 %); the bridge's wait counts every answer.\n\n\
          | link | UDP floor | raw Zenoh | armhil via 2 bridges | deadline | compliance | of which bridge_remote | bridge wait, all answers (p50 / p99) | armhil / Zenoh (p50, p99) | bridge CPU, plant / controller side |\n\
          |---|---|---|---|---|---|---|---|---|---|\n"
     );

@@ -7,25 +7,28 @@
 //! publisher), the controller-side bridge for the plant. docs/remote-controllers.md says what
 //! crosses and how the deadlines are judged.
 
+mod alloc_count;
 mod link;
 mod presence;
 mod pump;
+mod sides;
 mod summary;
 
 use std::process::ExitCode;
-use std::sync::mpsc;
-use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use clap::{Parser, ValueEnum};
 
 use armhil::timing::{install_stop_handler, stop_requested};
-use armhil::transport::{self, TransportSetupError};
-use armhil::wire::{self, StateSample, TorqueSample};
+use armhil::transport;
+use armhil::wire;
 
 use link::{Endpoints, Keys};
-use pump::{Counters, StateTimes};
+use pump::Counters;
 use summary::Summary;
+
+#[global_allocator]
+static ALLOCATOR: alloc_count::Counting = alloc_count::Counting;
 
 /// Which host this bridge is on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -119,205 +122,79 @@ fn check(args: &Args) -> Result<(), String> {
     Ok(())
 }
 
-/// Node names of this bridge's own ports (not the peers' names: those are mirrored).
-fn node_name(prefix: &str, direction: &str) -> String {
-    format!("armhil-bridge.{prefix}.{direction}")
-}
-
-/// Starts a thread that sets up its ports with `setup`, reports the result, then runs `body`.
-fn spawn<P: 'static>(
-    name: &str,
-    ready: mpsc::Sender<Result<(), String>>,
-    setup: impl FnOnce() -> Result<P, TransportSetupError> + Send + 'static,
-    body: impl FnOnce(P) + Send + 'static,
-) -> std::thread::JoinHandle<()> {
-    std::thread::Builder::new()
-        .name(name.to_string())
-        .spawn(move || match setup() {
-            Ok(ports) => {
-                let _ = ready.send(Ok(()));
-                body(ports);
-            }
-            Err(e) => {
-                let _ = ready.send(Err(e.to_string()));
-            }
-        })
-        .expect("spawn a bridge thread")
+/// The real-time settings the options ask for (None with `--no-rt`).
+fn rt_options(args: &Args) -> Option<armhil::timing::RtOptions> {
+    (!args.no_rt).then_some(armhil::timing::RtOptions {
+        cpu: match (args.no_pin, args.cpu, args.side) {
+            (true, _, _) => None,
+            (false, Some(cpu), _) => Some(cpu),
+            (false, None, Side::Plant) => Some(0),
+            (false, None, Side::Controller) => Some(1),
+        },
+        fifo_priority: Some(args.rt_priority),
+        lock_memory: true,
+        cpu_dma_latency_zero: false,
+    })
 }
 
 fn run(args: &Args) -> Result<(), String> {
     check(args)?;
     install_stop_handler();
     // Before the session opens: Zenoh's runtime threads inherit the scheduling settings.
-    let _rt = (!args.no_rt).then(|| {
-        armhil::timing::apply_rt_or_warn(
-            "armhil-bridge",
-            &armhil::timing::RtOptions {
-                cpu: match (args.no_pin, args.cpu, args.side) {
-                    (true, _, _) => None,
-                    (false, Some(cpu), _) => Some(cpu),
-                    (false, None, Side::Plant) => Some(0),
-                    (false, None, Side::Controller) => Some(1),
-                },
-                fifo_priority: Some(args.rt_priority),
-                lock_memory: true,
-                cpu_dma_latency_zero: false,
-            },
-        )
-    });
+    let _rt = rt_options(args).map(|o| armhil::timing::apply_rt_or_warn("armhil-bridge", &o));
     let endpoints = Endpoints {
         listen: args.listen.clone(),
         connect: args.connect.clone(),
     };
-    let session = link::open(&endpoints).map_err(|e| e.to_string())?;
+    let session = link::open(&endpoints).map_err(|e| e.0)?;
     let keys = Keys::new(&args.prefix);
-    let (out_key, in_key, presence_out, presence_in) = match args.side {
+    let (domain, prefix) = (args.domain.as_str(), args.prefix.as_str());
+    let place = sides::Place {
+        session: &session,
+        keys: &keys,
+        domain,
+        prefix,
+    };
+    let shared = sides::Shared::new();
+    let (side, pumps, roles, presence_keys) = match args.side {
         Side::Plant => (
-            &keys.state,
-            &keys.torque,
-            &keys.presence_of_plant,
-            &keys.presence_of_controller,
+            "plant",
+            sides::plant_side(&place, &shared)?,
+            presence::Roles {
+                domain: domain.to_string(),
+                local_peer: wire::plant_node_name(prefix),
+                far_peer: wire::controller_node_name(prefix),
+            },
+            (&keys.presence_of_plant, &keys.presence_of_controller),
         ),
         Side::Controller => (
-            &keys.torque,
-            &keys.state,
-            &keys.presence_of_controller,
-            &keys.presence_of_plant,
+            "controller",
+            sides::controller_side(&place, &shared)?,
+            presence::Roles {
+                domain: domain.to_string(),
+                local_peer: wire::controller_node_name(prefix),
+                far_peer: wire::plant_node_name(prefix),
+            },
+            (&keys.presence_of_controller, &keys.presence_of_plant),
         ),
     };
-    let link_error = |e: link::LinkError| e.to_string();
-    let setup_error = |e: TransportSetupError| e.to_string();
-    let sample_out = link::sample_publisher(&session, out_key).map_err(link_error)?;
-    let presence_pub = link::sample_publisher(&session, presence_out).map_err(link_error)?;
-    let presence_sub = link::subscribe(&session, presence_in).map_err(link_error)?;
-
-    let out_counters = Arc::new(Counters::default());
-    let in_counters = Arc::new(Counters::default());
-    let times = Arc::new(StateTimes::default());
-    let waits = Arc::new(Mutex::new(summary::histogram()));
-    let (ready_tx, ready_rx) = mpsc::channel();
-    let domain = args.domain.clone();
-    let prefix = args.prefix.clone();
-    let out_name = node_name(&prefix, "out");
-    let in_name = node_name(&prefix, "in");
-    let (d, p, c, t, w) = (
-        domain.clone(),
-        prefix.clone(),
-        out_counters.clone(),
-        times.clone(),
-        waits.clone(),
-    );
-    // Zenoh -> local is a callback on Zenoh's thread; local -> Zenoh a thread of its own that
-    // sleeps on the local peer's event.
-    let (_incoming, outgoing) = match args.side {
-        Side::Plant => {
-            let outbound =
-                transport::outbound_torques(&domain, &prefix, &in_name).map_err(setup_error)?;
-            let (t_in, w_in) = (times.clone(), waits.clone());
-            let incoming = pump::zenoh_to_local::<TorqueSample>(
-                &session,
-                in_key,
-                outbound,
-                in_counters.clone(),
-                move |tq, now| {
-                    tq.publish_time_ns = now;
-                    if let Some(wait_ns) = t_in.since(tq.seq, now) {
-                        tq.bridge_wait_us = (wait_ns / 1_000).clamp(1, u64::from(u32::MAX)) as u32;
-                        if let Ok(mut h) = w_in.lock() {
-                            let _ = h.record(wait_ns.max(1));
-                        }
-                    }
-                },
-            )
-            .map_err(link_error)?;
-            let outgoing = spawn(
-                "states-out",
-                ready_tx,
-                move || transport::inbound_states(&d, &p, &out_name),
-                move |inbound| {
-                    pump::local_to_zenoh::<StateSample>(&inbound, &sample_out, &c, |s, now| {
-                        t.record(s.seq, now)
-                    })
-                },
-            );
-            (incoming, outgoing)
-        }
-        Side::Controller => {
-            let outbound =
-                transport::outbound_states(&domain, &prefix, &in_name).map_err(setup_error)?;
-            let t_in = times.clone();
-            let incoming = pump::zenoh_to_local::<StateSample>(
-                &session,
-                in_key,
-                outbound,
-                in_counters.clone(),
-                move |s, now| {
-                    s.publish_time_ns = now;
-                    t_in.record(s.seq, now);
-                },
-            )
-            .map_err(link_error)?;
-            let outgoing = spawn(
-                "torques-out",
-                ready_tx,
-                move || transport::inbound_torques(&d, &p, &out_name),
-                move |inbound| {
-                    pump::local_to_zenoh::<TorqueSample>(&inbound, &sample_out, &c, |tq, now| {
-                        if let Some(wait_ns) = t.since(tq.seq, now) {
-                            if let Ok(mut h) = w.lock() {
-                                let _ = h.record(wait_ns.max(1));
-                            }
-                        }
-                    })
-                },
-            );
-            (incoming, outgoing)
-        }
-    };
-    let roles = match args.side {
-        Side::Plant => presence::Roles {
-            domain: domain.clone(),
-            local_peer: wire::plant_node_name(&prefix),
-            far_peer: wire::controller_node_name(&prefix),
-        },
-        Side::Controller => presence::Roles {
-            domain: domain.clone(),
-            local_peer: wire::controller_node_name(&prefix),
-            far_peer: wire::plant_node_name(&prefix),
-        },
-    };
+    let presence_pub = link::sample_publisher(&session, presence_keys.0).map_err(|e| e.0)?;
+    let presence_sub = link::subscribe(&session, presence_keys.1).map_err(|e| e.0)?;
     let presence = std::thread::Builder::new()
         .name("presence".into())
         .spawn(move || presence::run(&roles, &presence_pub, &presence_sub))
-        .expect("spawn the presence thread");
-    match ready_rx.recv() {
-        Ok(Ok(())) => {}
-        Ok(Err(e)) => {
-            armhil::timing::request_stop();
-            return Err(e);
-        }
-        Err(_) => return Err("a bridge thread ended during setup".into()),
-    }
-    let side = match args.side {
-        Side::Plant => "plant",
-        Side::Controller => "controller",
-    };
+        .map_err(|e| format!("cannot start the presence thread: {e}"))?;
     eprintln!(
         "armhil-bridge: {side} side of prefix {prefix:?} in domain {domain:?}, Zenoh listen {:?} connect {:?}; Ctrl-C stops",
         args.listen, args.connect
     );
     let started = Instant::now();
-    watch(args, &session, &out_counters, &in_counters);
-    let _ = outgoing.join();
+    let allocations_at_start = alloc_count::allocations();
+    watch(args, &session, &shared);
+    let allocations = alloc_count::allocations() - allocations_at_start;
+    let _ = pumps.outgoing.join();
     let _ = presence.join();
-    let summary = Summary::new(
-        side,
-        &prefix,
-        started.elapsed(),
-        &out_counters,
-        &in_counters,
-        waits.lock().ok().map(|h| h.clone()),
-    );
+    let summary = Summary::new(side, prefix, started.elapsed(), &shared, allocations);
     eprintln!("{}", summary.text());
     if let Some(path) = &args.summary_json {
         std::fs::write(path, summary.json() + "\n")
@@ -329,7 +206,8 @@ fn run(args: &Args) -> Result<(), String> {
 
 /// Until a stop is requested: prints link changes at once and a progress line every
 /// `--progress-s`.
-fn watch(args: &Args, session: &zenoh::Session, out: &Counters, inbound: &Counters) {
+fn watch(args: &Args, session: &zenoh::Session, shared: &sides::Shared) {
+    let (out, inbound) = (&shared.out, &shared.inbound);
     let mut linked = None;
     let mut last_progress = Instant::now();
     while !stop_requested() {

@@ -5,6 +5,7 @@ use std::time::Duration;
 use hdrhistogram::Histogram;
 
 use crate::pump::Counters;
+use crate::sides::Shared;
 
 /// A histogram of waits, ns (1 ns to 60 s, 3 significant digits).
 pub fn histogram() -> Histogram<u64> {
@@ -21,6 +22,8 @@ pub struct Summary {
     /// Percentiles (µs) of the wait between passing a state on and receiving its torque, as
     /// this bridge saw it: (p50, p99, p99.9, max, count).
     wait_us: Option<(f64, f64, f64, f64, u64)>,
+    /// Heap allocations of the whole process while it ran (Zenoh's included).
+    allocations: u64,
 }
 
 fn counts(c: &Counters) -> [u64; 3] {
@@ -36,17 +39,17 @@ impl Summary {
         side: &'static str,
         prefix: &str,
         elapsed: Duration,
-        out: &Counters,
-        inbound: &Counters,
-        waits: Option<Histogram<u64>>,
+        shared: &Shared,
+        allocations: u64,
     ) -> Self {
+        let waits = shared.waits.lock().ok().map(|h| h.clone());
         let us = |h: &Histogram<u64>, q: f64| h.value_at_quantile(q) as f64 / 1e3;
         Summary {
             side,
             prefix: prefix.to_string(),
             seconds: elapsed.as_secs_f64(),
-            out: counts(out),
-            inbound: counts(inbound),
+            out: counts(&shared.out),
+            inbound: counts(&shared.inbound),
             wait_us: waits.filter(|h| !h.is_empty()).map(|h| {
                 (
                     us(&h, 0.5),
@@ -56,6 +59,7 @@ impl Summary {
                     h.len(),
                 )
             }),
+            allocations,
         }
     }
 
@@ -66,6 +70,11 @@ impl Summary {
         } else {
             "state published here to torque received here: the local hops and controller compute"
         }
+    }
+
+    /// Heap allocations per second of the run.
+    fn allocations_per_second(&self) -> f64 {
+        self.allocations as f64 / self.seconds.max(1e-9)
     }
 
     pub fn text(&self) -> String {
@@ -83,6 +92,11 @@ impl Summary {
             self.inbound[0],
             self.inbound[1],
             self.out[2] + self.inbound[2]
+        );
+        text += &format!(
+            "\n  heap allocations: {} ({:.0}/s: the liveness scans of the node list and Zenoh's send and receive paths; none in the local peer's process)",
+            self.allocations,
+            self.allocations_per_second()
         );
         if let Some((p50, p99, p999, max, n)) = self.wait_us {
             text += &format!(
@@ -104,6 +118,8 @@ impl Summary {
             "out": {"relayed": self.out[0], "lost": self.out[2]},
             "in": {"relayed": self.inbound[0], "malformed": self.inbound[1], "lost": self.inbound[2]},
             "wait": wait,
+            "allocations": self.allocations,
+            "allocations_per_second": self.allocations_per_second(),
         }))
         .expect("summary serialises")
     }

@@ -23,7 +23,7 @@ class StateSample(ctypes.Structure):
 class TorqueSample(ctypes.Structure):
     _fields_ = [("abi_version", ctypes.c_uint32), ("flags", ctypes.c_uint32), ("seq", ctypes.c_uint64),
                 ("publish_time_ns", ctypes.c_uint64), ("compute_time_ns", ctypes.c_uint64),
-                ("joints", ctypes.c_uint32), ("reserved", ctypes.c_uint32),
+                ("joints", ctypes.c_uint32), ("bridge_wait_us", ctypes.c_uint32),
                 ("tau", ctypes.c_double * 16)]
 
     @staticmethod
