@@ -532,10 +532,12 @@ fn through_bridges(
     })
 }
 
+/// A percentile, µs, or "-" for a histogram without samples.
 fn us(v: &Value, key: &str) -> String {
-    v[key]
-        .as_f64()
-        .map_or_else(|| "-".into(), |x| format!("{x:.0}"))
+    match v[key].as_f64() {
+        Some(x) if v["count"].as_f64() != Some(0.0) => format!("{x:.0}"),
+        _ => "-".into(),
+    }
 }
 
 fn ratio(a: &Value, b: &Value, key: &str, compliance: f64) -> String {
@@ -558,7 +560,7 @@ fn markdown(rows: &[Row], seconds: u64, rounds: usize) -> String {
         let all = &r.armhil["bridge_wait_all"];
         let compliance = r.armhil["compliance_percent"].as_f64().unwrap_or(f64::NAN);
         t += &format!(
-            "| {} | {} / {} / {} | {} / {} / {} | {} / {} / {} | {} µs | {:.2} % | {} / {} | {} / {} | {}, {} | {:.1} % / {:.1} % |\n",
+            "| {} | {} / {} / {} | {} / {} / {} | {} / {} / {} | {:.0} µs | {:.2} % | {} / {} | {} / {} | {}, {} | {:.1} % / {:.1} % |\n",
             r.link,
             us(&r.udp, "p50_us"),
             us(&r.udp, "p99_us"),
@@ -569,7 +571,7 @@ fn markdown(rows: &[Row], seconds: u64, rounds: usize) -> String {
             us(rt, "p50_us"),
             us(rt, "p99_us"),
             us(rt, "p99_9_us"),
-            r.armhil["deadline_us"],
+            r.armhil["deadline_us"].as_f64().unwrap_or(f64::NAN),
             compliance,
             us(remote, "p50_us"),
             us(remote, "p99_us"),
@@ -583,13 +585,16 @@ fn markdown(rows: &[Row], seconds: u64, rounds: usize) -> String {
                 .unwrap_or(f64::NAN),
         );
     }
-    t += "\nLost answers (timeouts of 100 ms) of the ping-pongs: ";
+    t += "\nLost answers of the ping-pongs (no answer within 100 ms; median per round): ";
     let lost: Vec<String> = rows
         .iter()
         .map(|r| {
+            let lost = |v: &Value| v["lost"].as_f64().unwrap_or(f64::NAN);
             format!(
-                "{}: UDP {}, Zenoh {}",
-                r.link, r.udp["lost"], r.zenoh["lost"]
+                "{}: UDP {:.0}, Zenoh {:.0}",
+                r.link,
+                lost(&r.udp),
+                lost(&r.zenoh)
             )
         })
         .collect();

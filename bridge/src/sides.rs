@@ -105,9 +105,11 @@ pub fn plant_side(place: &Place, shared: &Shared) -> Result<Pumps, String> {
         shared.inbound.clone(),
         move |torque, now| {
             torque.publish_time_ns = now;
-            if let Some(wait_ns) = mine.record_wait(torque.seq, now) {
-                torque.bridge_wait_us = (wait_ns / 1_000).clamp(1, u64::from(u32::MAX)) as u32;
-            }
+            // Ours to set: 0 when the state it answers did not pass here (none is taken from
+            // the far side).
+            torque.bridge_wait_us = mine.record_wait(torque.seq, now).map_or(0, |wait_ns| {
+                (wait_ns / 1_000).clamp(1, u64::from(u32::MAX)) as u32
+            });
         },
     )
     .map_err(|e| e.to_string())?;

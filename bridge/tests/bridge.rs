@@ -51,6 +51,8 @@ struct Hosts {
     prefix: String,
     port: u16,
     out: PathBuf,
+    /// Every process started, killed when the test ends (a failed test leaves none running).
+    children: Mutex<Vec<u32>>,
 }
 
 impl Hosts {
@@ -65,7 +67,13 @@ impl Hosts {
             prefix: format!("bridge-{tag}"),
             port: free_port(),
             out,
+            children: Mutex::new(Vec::new()),
         }
+    }
+
+    fn started(&self, child: Child) -> Child {
+        self.children.lock().unwrap().push(child.id());
+        child
     }
 
     fn endpoint(&self) -> String {
@@ -96,6 +104,7 @@ impl Hosts {
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
             .spawn()
+            .map(|child| self.started(child))
             .unwrap()
     }
 
@@ -113,6 +122,7 @@ impl Hosts {
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
+            .map(|child| self.started(child))
             .unwrap()
     }
 
@@ -128,6 +138,7 @@ impl Hosts {
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
+            .map(|child| self.started(child))
             .unwrap()
     }
 
@@ -139,6 +150,16 @@ impl Hosts {
 
 impl Drop for Hosts {
     fn drop(&mut self) {
+        for pid in self.children.lock().unwrap().drain(..) {
+            // SAFETY: plain syscalls on a pid; only a child not yet reaped (waitpid says it is
+            // still ours and running) is killed, never a process that took a reaped pid.
+            unsafe {
+                if libc::waitpid(pid as i32, std::ptr::null_mut(), libc::WNOHANG) == 0 {
+                    libc::kill(pid as i32, libc::SIGKILL);
+                    libc::waitpid(pid as i32, std::ptr::null_mut(), 0);
+                }
+            }
+        }
         let _ = std::fs::remove_dir_all(&self.out);
         for domain in [&self.plant_domain, &self.controller_domain] {
             armhil::transport::cleanup_dead_nodes(domain);
@@ -304,11 +325,13 @@ fn the_c_and_python_examples_drive_the_plant_through_the_bridges() {
     let plant_bridge = hosts.plant_bridge();
     for (run, mut client) in [("c", c), ("python", py)] {
         let plant = hosts.plant_at(run, &["--mode", "lockstep"]);
-        let client = client
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
+        let client = hosts.started(
+            client
+                .stdout(Stdio::null())
+                .stderr(Stdio::piped())
+                .spawn()
+                .unwrap(),
+        );
         let c = finish(client, LIMIT);
         let p = finish(plant, LIMIT);
         assert!(p.status.success(), "{run}: plant: {}", stderr(&p));

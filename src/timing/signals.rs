@@ -33,9 +33,3 @@ pub fn stop_requested() -> bool {
 pub fn stop_signal() -> i32 {
     SIGNAL.load(Ordering::SeqCst)
 }
-
-/// Asks every loop that polls [`stop_requested`] to stop, as a signal would (for a tool whose
-/// setup failed on one thread while others run).
-pub fn request_stop() {
-    STOP.store(true, Ordering::SeqCst);
-}
