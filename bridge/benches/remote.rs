@@ -19,6 +19,9 @@
 //!
 //! Internal: the same binary re-runs itself as each side (`--role ...`).
 
+/// The tests' domain cleanup (it removes a domain this program owns).
+#[path = "../../tests/common/domain.rs"]
+mod domain;
 #[path = "../src/link.rs"]
 #[allow(dead_code)]
 mod link;
@@ -519,6 +522,7 @@ fn through_bridges(
     let _ = std::fs::remove_dir_all(&out);
     for domain in [&plant_domain, &controller_domain] {
         armhil::transport::cleanup_dead_nodes(domain);
+        domain::remove_domain(domain);
     }
     json!({
         "deadline_us": deadline_us,
