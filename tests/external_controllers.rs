@@ -29,21 +29,7 @@ fn repo() -> &'static Path {
 }
 
 fn compile_c(out: &Path) -> PathBuf {
-    let exe = out.join("ctc_controller_c");
-    let lib = target_dir();
-    let status = Command::new("gcc")
-        .args(["-O2", "-Wall", "-Wextra", "-Werror", "-o"])
-        .arg(&exe)
-        .arg(repo().join("examples/c/ctc_controller.c"))
-        .arg(format!("-I{}", repo().join("include").display()))
-        .arg(format!("-L{}", lib.display()))
-        .arg("-larmhil")
-        .arg(format!("-Wl,-rpath,{}", lib.display()))
-        .arg("-lm")
-        .status()
-        .expect("gcc runs");
-    assert!(status.success(), "gcc failed");
-    exe
+    common::standalone::compile_c_example(repo(), &target_dir(), out)
 }
 
 fn compile_cpp(out: &Path) -> PathBuf {

@@ -4,6 +4,8 @@
 
 #[path = "../../tests/common/domain.rs"]
 mod domain;
+#[path = "../../tests/common/standalone.rs"]
+mod standalone;
 #[path = "../../tests/common/trajectory_csv.rs"]
 #[allow(dead_code)]
 mod trajectory_csv;
@@ -16,6 +18,7 @@ use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
 use serde_json::Value;
+use standalone::{finish, stderr};
 
 static SERIAL: Mutex<()> = Mutex::new(());
 const LIMIT: Duration = Duration::from_secs(90);
@@ -84,6 +87,15 @@ impl Hosts {
     /// restarted plant-side bridge needs no port of its own).
     fn plant_bridge(&self) -> Child {
         self.bridge("plant", &self.plant_domain, "--connect", "plant")
+    }
+
+    /// Both bridges: the controller side (listening) first.
+    fn bridges(&self) -> Bridges {
+        let controller = self.controller_bridge();
+        Bridges {
+            plant: self.plant_bridge(),
+            controller,
+        }
     }
 
     fn controller_bridge(&self) -> Child {
@@ -188,21 +200,17 @@ fn remove_matching(dir: &Path, needle: &str) {
     }
 }
 
-/// Waits for `child` to exit (killing it and failing after `limit`).
-fn finish(mut child: Child, limit: Duration) -> Output {
-    let started = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if started.elapsed() > limit {
-            let _ = child.kill();
-            let out = child.wait_with_output().unwrap();
-            panic!(
-                "process did not finish in {limit:?}; stderr:\n{}",
-                String::from_utf8_lossy(&out.stderr)
-            );
-        }
-        std::thread::sleep(Duration::from_millis(20));
+/// The two bridges of a test.
+struct Bridges {
+    plant: Child,
+    controller: Child,
+}
+
+impl Bridges {
+    /// Stops both (each must exit 0); returns their stderr, plant side first.
+    fn stop(self) -> (String, String) {
+        (stderr(&stop(self.plant)), stderr(&stop(self.controller)))
     }
-    child.wait_with_output().unwrap()
 }
 
 /// SIGINT to a bridge, then its output (it must stop cleanly, exit 0).
@@ -212,10 +220,6 @@ fn stop(bridge: Child) -> Output {
     let out = finish(bridge, Duration::from_secs(20));
     assert!(out.status.success(), "bridge: {}", stderr(&out));
     out
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).to_string()
 }
 
 /// A latency row of the report by name.
@@ -258,8 +262,7 @@ fn assert_bit_identical_to_sim(hosts: &Hosts, run: &str) {
 fn lockstep_through_two_bridges_is_bit_identical_to_the_offline_run() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let hosts = Hosts::new("lockstep");
-    let controller_bridge = hosts.controller_bridge();
-    let plant_bridge = hosts.plant_bridge();
+    let bridges = hosts.bridges();
     // The run token crosses too: the plant counts only torques that carry it.
     let plant = hosts.plant(&["--mode", "lockstep", "--run-token", "4711"]);
     let controller = hosts.controller(&["--mode", "lockstep", "--run-token", "4711"]);
@@ -274,9 +277,8 @@ fn lockstep_through_two_bridges_is_bit_identical_to_the_offline_run() {
     let answered = report["answered"].as_u64().unwrap();
     assert_eq!(answered, 2001);
     assert_eq!(latency(&report, "bridge_remote")["count"], answered);
-    let pb = stop(plant_bridge);
-    let cb = stop(controller_bridge);
-    assert!(stderr(&pb).contains("link up"), "{}", stderr(&pb));
+    let (plant_side, controller_side) = bridges.stop();
+    assert!(plant_side.contains("link up"), "{plant_side}");
     let summary: Value = serde_json::from_str(
         &std::fs::read_to_string(hosts.out.join("plant-bridge.json")).unwrap(),
     )
@@ -286,7 +288,7 @@ fn lockstep_through_two_bridges_is_bit_identical_to_the_offline_run() {
         "{summary}"
     );
     assert_eq!(summary["in"]["malformed"], 0);
-    assert!(stderr(&cb).contains("far armhil-plant.bridge-lockstep is up"));
+    assert!(controller_side.contains("far armhil-plant.bridge-lockstep is up"));
 }
 
 /// The repository's root (examples, include, python).
@@ -301,19 +303,7 @@ fn the_c_and_python_examples_drive_the_plant_through_the_bridges() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let hosts = Hosts::new("clients");
     let lib_dir = bin("libarmhil.so").parent().unwrap().to_path_buf();
-    let c_exe = hosts.out.join("ctc_controller_c");
-    let status = Command::new("gcc")
-        .args(["-O2", "-Wall", "-Wextra", "-Werror", "-o"])
-        .arg(&c_exe)
-        .arg(repo().join("examples/c/ctc_controller.c"))
-        .arg(format!("-I{}", repo().join("include").display()))
-        .arg(format!("-L{}", lib_dir.display()))
-        .arg("-larmhil")
-        .arg(format!("-Wl,-rpath,{}", lib_dir.display()))
-        .arg("-lm")
-        .status()
-        .expect("gcc runs");
-    assert!(status.success(), "gcc failed");
+    let c_exe = standalone::compile_c_example(repo(), &lib_dir, &hosts.out);
     let mut c = Command::new(&c_exe);
     c.args([&hosts.prefix, &hosts.controller_domain]);
     let mut py = Command::new("python3");
@@ -321,8 +311,7 @@ fn the_c_and_python_examples_drive_the_plant_through_the_bridges() {
         .args([&hosts.prefix, &hosts.controller_domain])
         .env("PYTHONPATH", repo().join("python"))
         .env("ARMHIL_LIB", bin("libarmhil.so"));
-    let controller_bridge = hosts.controller_bridge();
-    let plant_bridge = hosts.plant_bridge();
+    let bridges = hosts.bridges();
     for (run, mut client) in [("c", c), ("python", py)] {
         let plant = hosts.plant_at(run, &["--mode", "lockstep"]);
         let client = hosts.started(
@@ -338,8 +327,7 @@ fn the_c_and_python_examples_drive_the_plant_through_the_bridges() {
         assert!(c.status.success(), "{run}: client: {}", stderr(&c));
         assert_bit_identical_to_sim(&hosts, run);
     }
-    stop(plant_bridge);
-    stop(controller_bridge);
+    bridges.stop();
 }
 
 /// A realtime run across the bridges completes with its report, and the report splits the
@@ -349,8 +337,7 @@ fn the_c_and_python_examples_drive_the_plant_through_the_bridges() {
 fn a_realtime_run_through_the_bridges_reports_the_hops() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let hosts = Hosts::new("realtime");
-    let controller_bridge = hosts.controller_bridge();
-    let plant_bridge = hosts.plant_bridge();
+    let bridges = hosts.bridges();
     let plant = hosts.plant(&["--duration", "3", "--require", "0"]);
     let controller = hosts.controller(&[]);
     let c = finish(controller, LIMIT);
@@ -389,8 +376,7 @@ fn a_realtime_run_through_the_bridges_reports_the_hops() {
         std::fs::read_to_string(hosts.out.join("run/bridge_remote.hgrm")).is_ok(),
         "the split is written as histograms too"
     );
-    stop(plant_bridge);
-    stop(controller_bridge);
+    bridges.stop();
 }
 
 /// A scenario file: the default one with the controller's patience for a silent plant raised,
@@ -411,36 +397,27 @@ fn killing_the_plant_side_bridge_faults_the_plant_and_a_new_one_resumes_the_run(
     let hosts = Hosts::new("kill");
     let scenario = patient_scenario(&hosts);
     let scenario = scenario.to_str().unwrap();
-    let controller_bridge = hosts.controller_bridge();
-    let mut plant_bridge = hosts.plant_bridge();
+    let mut bridges = hosts.bridges();
     let plant = hosts.plant(&[scenario, "--duration", "10", "--require", "0"]);
     let controller = hosts.controller(&[scenario, "--duration", "10"]);
     std::thread::sleep(Duration::from_secs(3));
-    plant_bridge.kill().unwrap(); // SIGKILL: no cleanup, its shared memory stays behind
-    let _ = plant_bridge.wait();
+    bridges.plant.kill().unwrap(); // SIGKILL: no cleanup, its shared memory stays behind
+    let _ = bridges.plant.wait();
     std::thread::sleep(Duration::from_millis(800));
-    let plant_bridge = hosts.plant_bridge();
+    bridges.plant = hosts.plant_bridge();
     let c = finish(controller, LIMIT);
     let p = finish(plant, LIMIT);
     assert!(c.status.success(), "controller: {}", stderr(&c));
     let report = hosts.report();
-    let counters = &report;
-    assert!(
-        counters["faults_entered"].as_u64().unwrap() >= 1,
-        "{report}"
-    );
-    assert!(
-        counters["faulted_ticks"].as_u64().unwrap() >= 100,
-        "{report}"
-    );
-    assert!(counters["resumed"].as_u64().unwrap() >= 1, "{report}");
+    assert!(report["faults_entered"].as_u64().unwrap() >= 1, "{report}");
+    assert!(report["faulted_ticks"].as_u64().unwrap() >= 100, "{report}");
+    assert!(report["resumed"].as_u64().unwrap() >= 1, "{report}");
     let plant_err = stderr(&p);
     assert!(plant_err.contains("resuming"), "{plant_err}");
     assert_eq!(report["ticks"], 10001);
     // Answers before the kill and after the restart: well over the 3 s before it.
-    assert!(counters["answered"].as_u64().unwrap() > 5000, "{report}");
-    stop(plant_bridge);
-    stop(controller_bridge);
+    assert!(report["answered"].as_u64().unwrap() > 5000, "{report}");
+    bridges.stop();
 }
 
 /// Liveness crosses: a lockstep plant whose remote controller is killed ends its run
@@ -450,8 +427,7 @@ fn killing_the_plant_side_bridge_faults_the_plant_and_a_new_one_resumes_the_run(
 fn the_death_of_either_peer_is_seen_on_the_other_host() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let hosts = Hosts::new("liveness");
-    let controller_bridge = hosts.controller_bridge();
-    let plant_bridge = hosts.plant_bridge();
+    let bridges = hosts.bridges();
     let plant = hosts.plant(&["--mode", "lockstep", "--duration", "600"]);
     let mut controller = hosts.controller(&["--mode", "lockstep", "--duration", "600"]);
     std::thread::sleep(Duration::from_secs(2));
@@ -473,8 +449,7 @@ fn the_death_of_either_peer_is_seen_on_the_other_host() {
         "the controller reports its plant's death: {text}"
     );
     assert!(text.contains("died"), "{text}");
-    stop(plant_bridge);
-    stop(controller_bridge);
+    bridges.stop();
 }
 
 /// A v1 torque sample: 6 joints, 80 bytes, the old type name.
@@ -497,8 +472,7 @@ struct TorqueSampleV1 {
 fn a_peer_of_another_wire_version_is_refused_across_the_bridge() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let hosts = Hosts::new("abi");
-    let controller_bridge = hosts.controller_bridge();
-    let plant_bridge = hosts.plant_bridge();
+    let bridges = hosts.bridges();
     let plant = hosts.plant(&["--duration", "2", "--require", "0"]);
 
     let config = armhil::transport::domain_config(&hosts.controller_domain).unwrap();
@@ -571,8 +545,7 @@ fn a_peer_of_another_wire_version_is_refused_across_the_bridge() {
         report["invalid_torques"].as_u64().unwrap() > 100,
         "{report}"
     );
-    stop(plant_bridge);
-    stop(controller_bridge);
+    bridges.stop();
 }
 
 #[test]

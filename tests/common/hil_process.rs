@@ -4,9 +4,11 @@
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::sync::Mutex;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use serde_json::Value;
+
+pub use super::standalone::{finish, stderr};
 
 pub static SERIAL: Mutex<()> = Mutex::new(());
 
@@ -146,25 +148,6 @@ pub fn signalled_run(iso: &Isolation, signal: i32, after: Duration) -> (Output, 
     (finish(plant, limit), finish(controller, limit))
 }
 
-pub fn finish(child: Child, limit: Duration) -> Output {
-    let started = Instant::now();
-    let mut child = child;
-    loop {
-        if child.try_wait().unwrap().is_some() {
-            return child.wait_with_output().unwrap();
-        }
-        if started.elapsed() > limit {
-            let _ = child.kill();
-            let out = child.wait_with_output().unwrap();
-            panic!(
-                "process did not finish in {limit:?}; stderr:\n{}",
-                String::from_utf8_lossy(&out.stderr)
-            );
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
-
 /// Runs `armhil sim` of the default scenario into `sim_dir` and asserts that the plant's
 /// recording `hil_csv` holds the same rows, bit for bit, in the columns both have.
 pub fn assert_bit_identical_to_sim(hil_csv: &Path, sim_dir: &Path, label: &str) {
@@ -229,8 +212,4 @@ pub fn assert_completed(plant: &Output, report: &Value) {
         other => panic!("verdict {other:?}: {report}\n{}", stderr(plant)),
     };
     assert_eq!(plant.status.code(), Some(expected), "{}", stderr(plant));
-}
-
-pub fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).to_string()
 }

@@ -4,6 +4,7 @@
 pub mod domain;
 pub mod hil_process;
 pub mod python;
+pub mod standalone;
 pub mod trajectory_csv;
 
 pub use trajectory_csv::read_trajectory_csv;
