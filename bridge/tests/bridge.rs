@@ -56,10 +56,13 @@ struct Hosts {
     out: PathBuf,
     /// Every process started, killed when the test ends (a failed test leaves none running).
     children: Mutex<Vec<u32>>,
+    /// One test's hosts at a time (the plants and controllers pin the same two cores).
+    _serial: std::sync::MutexGuard<'static, ()>,
 }
 
 impl Hosts {
     fn new(tag: &str) -> Self {
+        let serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
         let pid = std::process::id();
         let out = std::env::temp_dir().join(format!("armhil-bridge-{tag}-{pid}"));
         let _ = std::fs::remove_dir_all(&out);
@@ -71,6 +74,7 @@ impl Hosts {
             port: free_port(),
             out,
             children: Mutex::new(Vec::new()),
+            _serial: serial,
         }
     }
 
@@ -260,7 +264,6 @@ fn assert_bit_identical_to_sim(hosts: &Hosts, run: &str) {
 
 #[test]
 fn lockstep_through_two_bridges_is_bit_identical_to_the_offline_run() {
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let hosts = Hosts::new("lockstep");
     let bridges = hosts.bridges();
     // The run token crosses too: the plant counts only torques that carry it.
@@ -300,7 +303,6 @@ fn repo() -> &'static Path {
 /// lockstep each one's run is the offline run, bit for bit.
 #[test]
 fn the_c_and_python_examples_drive_the_plant_through_the_bridges() {
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let hosts = Hosts::new("clients");
     let lib_dir = bin("libarmhil.so").parent().unwrap().to_path_buf();
     let c_exe = standalone::compile_c_example(repo(), &lib_dir, &hosts.out);
@@ -335,7 +337,6 @@ fn the_c_and_python_examples_drive_the_plant_through_the_bridges() {
 /// keeps a 500 µs deadline through six processes is not what this asserts: `--require 0`.)
 #[test]
 fn a_realtime_run_through_the_bridges_reports_the_hops() {
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let hosts = Hosts::new("realtime");
     let bridges = hosts.bridges();
     let plant = hosts.plant(&["--duration", "3", "--require", "0"]);
@@ -393,7 +394,6 @@ fn patient_scenario(hosts: &Hosts) -> PathBuf {
 
 #[test]
 fn killing_the_plant_side_bridge_faults_the_plant_and_a_new_one_resumes_the_run() {
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let hosts = Hosts::new("kill");
     let scenario = patient_scenario(&hosts);
     let scenario = scenario.to_str().unwrap();
@@ -425,7 +425,6 @@ fn killing_the_plant_side_bridge_faults_the_plant_and_a_new_one_resumes_the_run(
 /// plant is killed exits.
 #[test]
 fn the_death_of_either_peer_is_seen_on_the_other_host() {
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let hosts = Hosts::new("liveness");
     let bridges = hosts.bridges();
     let plant = hosts.plant(&["--mode", "lockstep", "--duration", "600"]);
@@ -470,7 +469,6 @@ struct TorqueSampleV1 {
 /// crosses but is counted invalid by the plant, never applied.
 #[test]
 fn a_peer_of_another_wire_version_is_refused_across_the_bridge() {
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let hosts = Hosts::new("abi");
     let bridges = hosts.bridges();
     let plant = hosts.plant(&["--duration", "2", "--require", "0"]);
