@@ -247,19 +247,7 @@ fn assert_bit_identical_to_sim(hosts: &Hosts, run: &str) {
         .unwrap();
     assert!(out.status.success(), "armhil sim: {}", stderr(&out));
     let hil_csv = hosts.out.join(run).join("trajectory.csv");
-    let hil = trajectory_csv::read_trajectory_csv(&hil_csv).unwrap();
-    let sim = trajectory_csv::read_trajectory_csv(&sim_dir.join("trajectory.csv")).unwrap();
-    assert_eq!(hil.rows.len(), sim.rows.len(), "row count");
-    assert_eq!(&hil.columns[..sim.columns.len()], &sim.columns[..]);
-    for (k, (a, b)) in hil.rows.iter().zip(&sim.rows).enumerate() {
-        for (c, (x, y)) in a.iter().zip(b).enumerate() {
-            assert!(
-                x.to_bits() == y.to_bits(),
-                "row {k} column {}: {x} vs {y}",
-                sim.columns[c]
-            );
-        }
-    }
+    trajectory_csv::assert_rows_bit_identical(&hil_csv, &sim_dir.join("trajectory.csv"), run);
 }
 
 #[test]

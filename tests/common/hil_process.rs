@@ -169,19 +169,11 @@ pub fn assert_bit_identical_to_sim_of(
         .output()
         .unwrap();
     assert!(out.status.success(), "armhil sim: {}", stderr(&out));
-    let hil = super::read_trajectory_csv(hil_csv).unwrap();
-    let sim = super::read_trajectory_csv(&sim_dir.join("trajectory.csv")).unwrap();
-    assert_eq!(hil.rows.len(), sim.rows.len(), "{label}: row count");
-    assert_eq!(&hil.columns[..sim.columns.len()], &sim.columns[..]);
-    for (k, (a, b)) in hil.rows.iter().zip(&sim.rows).enumerate() {
-        for (c, (x, y)) in a.iter().zip(b).enumerate() {
-            assert!(
-                x.to_bits() == y.to_bits(),
-                "{label}: row {k} column {}: {x} vs {y}",
-                sim.columns[c]
-            );
-        }
-    }
+    super::trajectory_csv::assert_rows_bit_identical(
+        hil_csv,
+        &sim_dir.join("trajectory.csv"),
+        label,
+    );
 }
 
 /// Runs `cmd` (an external controller) under SCHED_FIFO 70 on core 1, like

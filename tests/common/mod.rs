@@ -7,6 +7,7 @@ pub mod python;
 pub mod standalone;
 pub mod trajectory_csv;
 
+#[allow(unused_imports)] // some test crates read CSVs, others only compare them
 pub use trajectory_csv::read_trajectory_csv;
 
 use std::path::PathBuf;

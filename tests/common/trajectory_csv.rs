@@ -52,3 +52,21 @@ pub fn read_trajectory_csv(path: &Path) -> Result<CsvTable, String> {
     }
     Ok(CsvTable { columns, rows })
 }
+
+/// Asserts that the recording `hil_csv` holds the rows of the offline run `sim_csv` bit for
+/// bit, in the columns both have (the HIL recording adds timing columns at the end).
+pub fn assert_rows_bit_identical(hil_csv: &Path, sim_csv: &Path, label: &str) {
+    let hil = read_trajectory_csv(hil_csv).unwrap();
+    let sim = read_trajectory_csv(sim_csv).unwrap();
+    assert_eq!(hil.rows.len(), sim.rows.len(), "{label}: row count");
+    assert_eq!(&hil.columns[..sim.columns.len()], &sim.columns[..]);
+    for (k, (a, b)) in hil.rows.iter().zip(&sim.rows).enumerate() {
+        for (c, (x, y)) in a.iter().zip(b).enumerate() {
+            assert!(
+                x.to_bits() == y.to_bits(),
+                "{label}: row {k} column {}: {x} vs {y}",
+                sim.columns[c]
+            );
+        }
+    }
+}
