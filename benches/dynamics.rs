@@ -1,18 +1,26 @@
 //! Rigid-body dynamics of the IRB 120 (6 joints, D-H table) and the Franka Emika Panda (7
-//! joints, configs/robots/panda/panda.urdf), criterion. The fixture builds the model, the
-//! workspace and 64 random states outside the timed loop; each iteration is one call on the
-//! next state. Pinocchio's figures for the same models are in benches/README.md.
+//! joints, configs/robots/panda/panda.urdf), ns per call. Harness (not criterion): this
+//! machine's host steals time in bursts, which moves a mean by 30 % from one run to the next
+//! while the fastest batches stay put, so it reports order statistics of batch means.
+//!
+//!   cargo bench --bench dynamics [-- --batches B] [--calls K]
+//!
+//! Each batch is K calls (default 1000), each on the next of 64 random states built outside
+//! the timed loop; the functions take turns batch by batch, so a stall of the host lands on
+//! all of them alike. Per function: the minimum, p10 and median of B batch means (default
+//! 1500). benches/pinocchio/bench.cpp measures Pinocchio the same way (benches/README.md has
+//! both). Writes target/bench-report/dynamics.md.
 
 use std::hint::black_box;
-
-use criterion::{criterion_group, criterion_main, Criterion};
+use std::time::Instant;
 
 use armhil::config;
 use armhil::dynamics::{self, euler_lagrange, JointVector, Workspace};
+use armhil::model::RobotModel;
 use armhil::rng::Rng;
 
 struct Fixture<const N: usize> {
-    model: armhil::model::RobotModel<N>,
+    model: RobotModel<N>,
     ws: Workspace<N>,
     states: Vec<[JointVector<N>; 3]>,
     next: usize,
@@ -41,80 +49,130 @@ impl<const N: usize> Fixture<N> {
     }
 }
 
-fn benches(c: &mut Criterion) {
-    robot::<6>(c, "irb120", &config::irb120_config_path());
-    let panda =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/robots/panda/panda.urdf");
-    robot::<7>(c, "panda", &panda);
-}
+/// A function timed: its name and one call on the fixture's next state.
+type Timed<const N: usize> = (&'static str, fn(&mut Fixture<N>));
 
-/// Every algorithm on one robot.
-fn robot<const N: usize>(c: &mut Criterion, name: &str, path: &std::path::Path) {
-    let mut group = c.benchmark_group(name);
-    let mut f = Fixture::<N>::new(path);
-    group.bench_function("rnea", |b| {
-        b.iter(|| {
+/// The functions timed.
+fn functions<const N: usize>() -> Vec<Timed<N>> {
+    vec![
+        ("rnea", |f| {
             let [q, qd, qdd] = f.state();
-            black_box(dynamics::rnea(&f.model, &mut f.ws, &q, &qd, &qdd))
-        })
-    });
-    group.bench_function("crba", |b| {
-        b.iter(|| {
+            black_box(dynamics::rnea(&f.model, &mut f.ws, &q, &qd, &qdd));
+        }),
+        ("crba", |f| {
             let [q, ..] = f.state();
-            black_box(dynamics::crba(&f.model, &mut f.ws, &q))
-        })
-    });
-    group.bench_function("aba", |b| {
-        b.iter(|| {
+            black_box(dynamics::crba(&f.model, &mut f.ws, &q));
+        }),
+        ("aba", |f| {
             let [q, qd, tau] = f.state();
-            black_box(dynamics::aba(&f.model, &mut f.ws, &q, &qd, &tau))
-        })
-    });
-    group.bench_function("gravity", |b| {
-        b.iter(|| {
+            black_box(dynamics::aba(&f.model, &mut f.ws, &q, &qd, &tau));
+        }),
+        ("gravity", |f| {
             let [q, ..] = f.state();
-            black_box(dynamics::gravity(&f.model, &mut f.ws, &q))
-        })
-    });
-    group.bench_function("coriolis_matrix", |b| {
-        b.iter(|| {
-            let [q, qd, _] = f.state();
-            black_box(dynamics::coriolis_matrix(&f.model, &mut f.ws, &q, &qd))
-        })
-    });
-    group.bench_function("forward_kinematics", |b| {
-        b.iter(|| {
+            black_box(dynamics::gravity(&f.model, &mut f.ws, &q));
+        }),
+        ("forward_kinematics", |f| {
             let [q, ..] = f.state();
             dynamics::forward_kinematics(&f.model, &mut f.ws, &q);
-            black_box(dynamics::flange_pose(&f.model, &f.ws))
-        })
-    });
-    group.bench_function("jacobian", |b| {
-        b.iter(|| {
+            black_box(dynamics::flange_pose(&f.model, &f.ws));
+        }),
+        ("jacobian", |f| {
             let [q, ..] = f.state();
-            black_box(dynamics::flange_jacobian(&f.model, &mut f.ws, &q))
-        })
-    });
-    group.bench_function("euler_lagrange_mass_matrix", |b| {
-        b.iter(|| {
+            black_box(dynamics::flange_jacobian(&f.model, &mut f.ws, &q));
+        }),
+        ("coriolis_matrix", |f| {
+            let [q, qd, _] = f.state();
+            black_box(dynamics::coriolis_matrix(&f.model, &mut f.ws, &q, &qd));
+        }),
+        ("euler_lagrange_mass_matrix", |f| {
             let [q, ..] = f.state();
-            black_box(euler_lagrange::mass_matrix(&f.model, &mut f.ws, &q))
-        })
-    });
-    group.bench_function("euler_lagrange_coriolis_matrix", |b| {
-        b.iter(|| {
+            black_box(euler_lagrange::mass_matrix(&f.model, &mut f.ws, &q));
+        }),
+        ("euler_lagrange_coriolis_matrix", |f| {
             let [q, qd, _] = f.state();
             black_box(euler_lagrange::coriolis_matrix(
                 &f.model, &mut f.ws, &q, &qd,
-            ))
-        })
-    });
-    group.finish();
+            ));
+        }),
+    ]
 }
 
-criterion_group! {
-    name = dynamics_benches;
-    config = Criterion::default().sample_size(50).warm_up_time(std::time::Duration::from_millis(500)).measurement_time(std::time::Duration::from_secs(2));
-    targets = benches
+/// `[min, p10, p50]` of the batch means, ns per call.
+fn order_statistics(mut batch_means: Vec<f64>) -> [f64; 3] {
+    batch_means.sort_by(f64::total_cmp);
+    let at = |p: f64| batch_means[((batch_means.len() - 1) as f64 * p).round() as usize];
+    [at(0.0), at(0.1), at(0.5)]
 }
-criterion_main!(dynamics_benches);
+
+/// Times every function on one robot; returns `(name, [min, p10, p50])` rows.
+fn robot<const N: usize>(
+    path: &std::path::Path,
+    batches: usize,
+    calls: usize,
+) -> Vec<(&'static str, [f64; 3])> {
+    let mut fixture = Fixture::<N>::new(path);
+    let functions = functions::<N>();
+    let mut means = vec![Vec::with_capacity(batches); functions.len()];
+    for (_, f) in &functions {
+        for _ in 0..calls * 10 {
+            f(&mut fixture); // warm-up
+        }
+    }
+    for _ in 0..batches {
+        for ((_, f), means) in functions.iter().zip(&mut means) {
+            let start = Instant::now();
+            for _ in 0..calls {
+                f(&mut fixture);
+            }
+            means.push(start.elapsed().as_nanos() as f64 / calls as f64);
+        }
+    }
+    functions
+        .iter()
+        .zip(means)
+        .map(|((name, _), m)| (*name, order_statistics(m)))
+        .collect()
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let value = |flag: &str, default: usize| {
+        args.iter()
+            .position(|a| a == flag)
+            .and_then(|i| args.get(i + 1))
+            .map_or(default, |v| {
+                v.parse().unwrap_or_else(|_| {
+                    eprintln!("dynamics: {flag}: '{v}' is not a count");
+                    std::process::exit(2)
+                })
+            })
+    };
+    let batches = value("--batches", 1500).max(1);
+    let calls = value("--calls", 1000).max(1);
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let irb120 = robot::<6>(&config::irb120_config_path(), batches, calls);
+    let panda = robot::<7>(
+        &root.join("configs/robots/panda/panda.urdf"),
+        batches,
+        calls,
+    );
+    let mut out = format!(
+        "# Rigid-body dynamics, ns per call ({batches} batches of {calls} calls; min / p10 / \
+         median of the batch means)\n\n\
+         | function | IRB 120 min | p10 | median | Panda min | p10 | median |\n\
+         |---|---:|---:|---:|---:|---:|---:|\n"
+    );
+    for ((name, a), (_, b)) in irb120.iter().zip(&panda) {
+        out.push_str(&format!(
+            "| {name} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} | {:.0} |\n",
+            a[0], a[1], a[2], b[0], b[1], b[2]
+        ));
+    }
+    print!("{out}");
+    let dir = root.join("target/bench-report");
+    let written =
+        std::fs::create_dir_all(&dir).and_then(|_| std::fs::write(dir.join("dynamics.md"), &out));
+    if let Err(e) = written {
+        eprintln!("dynamics: {}: {e}", dir.display());
+    }
+}

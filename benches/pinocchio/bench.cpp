@@ -1,5 +1,9 @@
 // Pinocchio 4.1 timings, ns/call, for the models of armhil's benches/dynamics.rs (see README.md).
+#include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <functional>
 #include <cstdio>
 #include <random>
 #include <vector>
@@ -12,14 +16,14 @@
 
 using namespace pinocchio;
 
-template <class F> double ns_per_call(F f, int n) {
-  for (int i = 0; i < n / 10; ++i) f(i);
-  auto t0 = std::chrono::steady_clock::now();
-  for (int i = 0; i < n; ++i) f(i);
-  auto t1 = std::chrono::steady_clock::now();
-  return std::chrono::duration<double, std::nano>(t1 - t0).count() / n;
+// Batches of K calls, the functions taking turns batch by batch (as benches/dynamics.rs):
+// returns min, p10 and median of the batch means, ns per call.
+struct Stats { double min, p10, p50; };
+static Stats order_statistics(std::vector<double> m) {
+  std::sort(m.begin(), m.end());
+  auto at = [&](double p) { return m[(size_t)std::lround((m.size() - 1) * p)]; };
+  return {at(0.0), at(0.1), at(0.5)};
 }
-
 int main(int argc, char **argv) {
   Model model;
   model = load_dump(argv[1]);
@@ -34,14 +38,28 @@ int main(int argc, char **argv) {
     v[s] = Eigen::VectorXd::NullaryExpr(model.nv, [&] { return 3.0 * u(rng); });
     a[s] = Eigen::VectorXd::NullaryExpr(model.nv, [&] { return 10.0 * u(rng); });
   }
-  const int N = 2000000;
-  for (int rep = 0; rep < 3; ++rep) {
-    double t_rnea = ns_per_call([&](int i) { rnea(model, data, q[i % S], v[i % S], a[i % S]); }, N);
-    double t_crba = ns_per_call([&](int i) { crba(model, data, q[i % S]); }, N);
-    double t_aba = ns_per_call([&](int i) { aba(model, data, q[i % S], v[i % S], a[i % S]); }, N);
-    double t_g = ns_per_call([&](int i) { computeGeneralizedGravity(model, data, q[i % S]); }, N);
-    double t_fk = ns_per_call([&](int i) { forwardKinematics(model, data, q[i % S]); }, N);
-    std::printf("nq %d: rnea %.0f crba %.0f aba %.0f gravity %.0f fk %.0f\n", model.nq, t_rnea, t_crba,
-                t_aba, t_g, t_fk);
+  const int K = 1000, B = argc > 2 ? std::atoi(argv[2]) : 1500;
+  std::vector<std::function<void(int)>> fs = {
+      [&](int i) { rnea(model, data, q[i % S], v[i % S], a[i % S]); },
+      [&](int i) { crba(model, data, q[i % S]); },
+      [&](int i) { aba(model, data, q[i % S], v[i % S], a[i % S]); },
+      [&](int i) { computeGeneralizedGravity(model, data, q[i % S]); },
+      [&](int i) { forwardKinematics(model, data, q[i % S]); }};
+  const char *names[] = {"rnea", "crba", "aba", "gravity", "fk"};
+  std::vector<std::vector<double>> means(fs.size());
+  int call = 0;
+  for (auto &f : fs)
+    for (int i = 0; i < 10 * K; ++i) f(call++);
+  for (int b = 0; b < B; ++b)
+    for (size_t k = 0; k < fs.size(); ++k) {
+      auto t0 = std::chrono::steady_clock::now();
+      for (int i = 0; i < K; ++i) fs[k](call++);
+      auto t1 = std::chrono::steady_clock::now();
+      means[k].push_back(std::chrono::duration<double, std::nano>(t1 - t0).count() / K);
+    }
+  std::printf("nq %d, ns per call, min / p10 / median of %d batches of %d calls\n", model.nq, B, K);
+  for (size_t k = 0; k < fs.size(); ++k) {
+    Stats st = order_statistics(means[k]);
+    std::printf("%-8s %6.0f %6.0f %6.0f\n", names[k], st.min, st.p10, st.p50);
   }
 }

@@ -2,6 +2,7 @@
 
 use nalgebra::{Matrix3, Matrix6, Vector6};
 
+use super::joint;
 use super::kinematics::update_joint_transforms;
 use super::spatial::{Force, Motion};
 use super::{JointVector, Workspace};
@@ -21,12 +22,11 @@ pub fn aba<const N: usize>(
     update_joint_transforms(model, ws, q);
     // Pass 1: velocities, velocity-product accelerations c_i and bias forces p_i.
     for i in 0..N {
-        let x = &ws.parent_to_body[i];
         let vj = ws.axis[i] * qd[i];
         let v = if i == 0 {
             vj
         } else {
-            x.motion_to_child(&ws.velocity[i - 1]) + vj
+            ws.parent_to_body[i].motion_to_child(&ws.velocity[i - 1]) + vj
         };
         ws.velocity[i] = v;
         ws.acceleration[i] = v.cross_motion(&vj); // c_i, reused as storage
@@ -37,11 +37,12 @@ pub fn aba<const N: usize>(
     // Pass 2: articulated inertias, tip to base.
     for i in (0..N).rev() {
         let s = ws.axis[i].to_vector();
+        let x = joint!(ws, i);
         let ia = ws.articulated[i];
-        let u_vec = ia * s;
-        let d = s.dot(&u_vec) + model.joints[i].armature;
+        let u_vec = x.times_axis6(&ia, &s);
+        let d = x.axis_dot6(&s, &u_vec) + model.joints[i].armature;
         let d_inv = 1.0 / d;
-        let u = tau[i] - s.dot(&ws.bias[i]);
+        let u = tau[i] - x.axis_dot6(&s, &ws.bias[i]);
         ws.u_vec[i] = u_vec;
         ws.d_inv[i] = d_inv;
         ws.u_scalar[i] = u;
@@ -49,9 +50,9 @@ pub fn aba<const N: usize>(
             let ia_reduced = ia - u_vec * u_vec.transpose() * d_inv;
             let c = ws.acceleration[i].to_vector();
             let p_reduced = ws.bias[i] + ia_reduced * c + u_vec * (u * d_inv);
-            let x = &ws.parent_to_body[i];
-            ws.articulated[i - 1] += articulated_to_parent(&ia_reduced, x);
+            let ia_parent = articulated_to_parent(&ia_reduced, &ws.parent_to_body[i]);
             let p_parent = x.force_to_parent(&Force::from_vector(&p_reduced));
+            ws.articulated[i - 1] += ia_parent;
             ws.bias[i - 1] += p_parent.to_vector();
         }
     }
@@ -71,7 +72,8 @@ pub fn aba<const N: usize>(
 /// `Xᵀ I X` for a symmetric 6x6 inertia `I = [[A B]; [Bᵀ C]]` in child coordinates, with
 /// `Xᵀ = [[1 [p]x]; [0 1]] diag(R, R)`: first `A' = R A Rᵀ`, `B' = R B Rᵀ`, `C' = R C Rᵀ`,
 /// then `A'' = A' + [p]B'ᵀ - B'[p] - [p]C'[p]`, `B'' = B' + [p]C'`, `C'' = C'` (a third of
-/// the flops of the dense product).
+/// the flops of the dense product). The rotations stay dense: nalgebra's 3x3 products beat
+/// the factored `P R_z` form here (measured).
 #[inline]
 fn articulated_to_parent(ia: &Matrix6<f64>, x: &Placement) -> Matrix6<f64> {
     let r = &x.rotation;

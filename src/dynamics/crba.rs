@@ -1,5 +1,6 @@
 //! Composite-rigid-body algorithm for the joint-space inertia matrix.
 
+use super::joint;
 use super::kinematics::update_joint_transforms;
 use super::{JointMatrix, JointVector, Workspace};
 use crate::model::RobotModel;
@@ -7,28 +8,38 @@ use crate::model::RobotModel;
 /// Joint-space inertia matrix `M(q)` (kg m²), symmetric positive definite, by CRBA:
 /// composite inertias `I^c_i = I_i + X_{i+1}ᵀ I^c_{i+1} X_{i+1}`, then
 /// `M_ij = s_jᵀ (ʲX_i)ᵀ I^c_i s_i` for `j ≤ i`, plus the armature on the diagonal.
+///
+/// Tip to base, one level `j` at a time: every column force `F_i = I^c_i s_i` (`i ≥ j`) is
+/// in body `j`'s coordinates there, gives `M_ij = s_j · F_i`, and moves on to the parent
+/// with the same transform `X_jᵀ`; the moves within a level are independent of each other
+/// (no chain of dependent products through the arm).
 pub fn crba<const N: usize>(
     model: &RobotModel<N>,
     ws: &mut Workspace<N>,
     q: &JointVector<N>,
 ) -> JointMatrix<N> {
     update_joint_transforms(model, ws, q);
-    for i in (0..N).rev() {
-        ws.composite[i] = if i + 1 < N {
-            ws.body_inertia[i] + ws.composite[i + 1].to_parent(&ws.parent_to_body[i + 1])
-        } else {
-            ws.body_inertia[i]
-        };
-    }
     let mut m = JointMatrix::<N>::zeros();
-    for i in 0..N {
-        let mut f = ws.composite[i] * ws.axis[i];
-        m[(i, i)] = ws.axis[i].dot(&f) + model.joints[i].armature;
-        for j in (0..i).rev() {
-            f = ws.parent_to_body[j + 1].force_to_parent(&f);
-            let mij = ws.axis[j].dot(&f);
+    for j in (0..N).rev() {
+        let composite = if j + 1 < N {
+            let moved = ws.composite[j + 1].to_parent(&ws.parent_to_body[j + 1]);
+            ws.body_inertia[j] + moved
+        } else {
+            ws.body_inertia[j]
+        };
+        ws.composite[j] = composite;
+        let x = joint!(ws, j);
+        ws.force[j] = x.inertia_times_axis(&composite, &ws.axis[j]);
+        m[(j, j)] = x.axis_dot(&ws.axis[j], &ws.force[j]) + model.joints[j].armature;
+        for i in j + 1..N {
+            let mij = x.axis_dot(&ws.axis[j], &ws.force[i]);
             m[(i, j)] = mij;
             m[(j, i)] = mij;
+        }
+        if j > 0 {
+            for column in &mut ws.force[j..] {
+                *column = x.force_to_parent(column);
+            }
         }
     }
     m

@@ -1,33 +1,12 @@
 //! Forward kinematics: joint transforms, body poses, link frames and the flange pose.
 
-use nalgebra::{Matrix3, Matrix4};
+use nalgebra::Matrix4;
 
 use super::{JointVector, Workspace};
-use crate::model::{rotation_about_axis, Placement, RobotModel};
+use crate::model::{Placement, RobotModel};
 
-/// `P R(axis, q)`: the joint placement's rotation times the joint rotation, with the common
-/// z-axis case written out (`[c p₀ + s p₁, c p₁ - s p₀, p₂]` on the columns `p_k` of `P`).
-#[inline]
-fn rotate_by_joint(
-    placement: &Matrix3<f64>,
-    axis: &nalgebra::Vector3<f64>,
-    q: f64,
-) -> Matrix3<f64> {
-    if axis.x == 0.0 && axis.y == 0.0 && axis.z == 1.0 {
-        let (s, c) = q.sin_cos();
-        let p0 = placement.column(0);
-        let p1 = placement.column(1);
-        Matrix3::from_columns(&[
-            p0 * c + p1 * s,
-            p1 * c - p0 * s,
-            placement.column(2).into_owned(),
-        ])
-    } else {
-        placement * rotation_about_axis(axis, q)
-    }
-}
-
-/// Updates the pose of each body in its parent: `X_i = P_i R(axis_i, q_i)`.
+/// Updates the pose of each body in its parent: `X_i = P_i R(axis_i, q_i)`, factored
+/// (`joint_transform::JointTransform`) and dense.
 #[inline]
 pub(crate) fn update_joint_transforms<const N: usize>(
     model: &RobotModel<N>,
@@ -35,11 +14,7 @@ pub(crate) fn update_joint_transforms<const N: usize>(
     q: &JointVector<N>,
 ) {
     for i in 0..N {
-        let joint = &model.joints[i];
-        ws.parent_to_body[i] = Placement::new(
-            rotate_by_joint(&joint.placement.rotation, &joint.axis, q[i]),
-            joint.placement.translation,
-        );
+        (ws.parent_to_body[i], ws.joint_cos_sin[i]) = ws.joint_frame[i].at(&model.joints[i], q[i]);
     }
 }
 
@@ -62,7 +37,7 @@ pub(crate) fn update_world_poses<const N: usize>(ws: &mut Workspace<N>) {
         ws.body_to_world[i] = if i == 0 {
             ws.parent_to_body[0]
         } else {
-            ws.body_to_world[i - 1] * ws.parent_to_body[i]
+            joint!(ws, i).child_pose(&ws.body_to_world[i - 1])
         };
     }
 }

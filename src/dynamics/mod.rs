@@ -17,6 +17,21 @@ pub mod energy;
 pub mod euler_lagrange;
 pub mod gravity;
 pub mod jacobian;
+pub(crate) mod joint_transform;
+
+/// The transform across joint `i` of workspace `ws` for the last `q`
+/// ([`joint_transform::JointTransform`]); borrows only the three fields it reads, so the
+/// others stay writable.
+macro_rules! joint {
+    ($ws:expr, $i:expr) => {
+        $crate::dynamics::joint_transform::JointTransform::new(
+            &$ws.joint_frame[$i],
+            $ws.joint_cos_sin[$i],
+            &$ws.parent_to_body[$i],
+        )
+    };
+}
+pub(crate) use joint;
 pub mod kinematics;
 pub mod rnea;
 pub mod spatial;
@@ -30,6 +45,7 @@ pub use jacobian::flange_jacobian;
 pub use kinematics::{flange_pose, forward_kinematics, link_frame_pose};
 pub use rnea::{nonlinear_effects, rnea};
 
+use joint_transform::JointFrame;
 use nalgebra::{Matrix6, SMatrix, SVector, Vector6};
 use spatial::{Force, Inertia, Motion};
 
@@ -45,6 +61,10 @@ pub type JointMatrix<const N: usize> = SMatrix<f64, N, N>;
 pub struct Workspace<const N: usize> {
     /// Link spatial inertias in body coordinates (copied from the model at construction).
     pub(crate) body_inertia: [Inertia; N],
+    /// The constant part of each joint, factored where it can be (built with the workspace).
+    pub(crate) joint_frame: [JointFrame; N],
+    /// `(cos q_i, sin q_i)` for the last `q` (the factored joints' transforms).
+    pub(crate) joint_cos_sin: [(f64, f64); N],
     /// Pose of body `i` in body `i-1` (or the base) for the last `q`.
     pub(crate) parent_to_body: [Placement; N],
     /// Pose of body `i` in the base frame for the last `q`.
@@ -79,6 +99,8 @@ impl<const N: usize> Workspace<N> {
                 let l = &model.links[i];
                 Inertia::from_com(l.mass, &l.com, &l.inertia_com)
             }),
+            joint_frame: std::array::from_fn(|i| JointFrame::of(&model.joints[i])),
+            joint_cos_sin: [(1.0, 0.0); N],
             parent_to_body: [Placement::IDENTITY; N],
             body_to_world: [Placement::IDENTITY; N],
             velocity: [Motion::ZERO; N],

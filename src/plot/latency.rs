@@ -58,18 +58,8 @@ pub fn plot_percentiles(
         .y_desc("latency [us]")
         .draw()
         .map_err(|e| err(&e))?;
-    let palette = [
-        RGBColor(31, 119, 180),
-        RGBColor(214, 39, 40),
-        RGBColor(44, 160, 44),
-        RGBColor(148, 103, 189),
-        RGBColor(255, 127, 14),
-        RGBColor(140, 86, 75),
-        RGBColor(227, 119, 194),
-        RGBColor(127, 127, 127),
-    ];
     for (k, (name, points)) in series.into_iter().enumerate() {
-        let color = palette[k % palette.len()];
+        let color = super::PALETTE[k % super::PALETTE.len()];
         chart
             .draw_series(LineSeries::new(points, color.stroke_width(2)))
             .map_err(|e| err(&e))?

@@ -1,0 +1,416 @@
+//! The transform across one joint, `X_i = (P_i R_z(q_i), p_i)`, kept in factored form when
+//! the joint turns about its own z axis and its placement rotation `P_i` is a signed
+//! permutation (the ±90° twists of D-H tables and URDF `rpy`, the common case): then
+//! rotating a vector costs four products instead of nine (`P_i` only moves and negates
+//! entries), a child's world pose twelve instead of twenty-seven, and the joint axis is
+//! `e_z`, so `s · f` and `I s` pick entries instead of multiplying. Used by CRBA (the column
+//! forces), forward kinematics and ABA (the axis); products of 3x3 blocks stay dense, where
+//! nalgebra's code beat the factored form (measured, benches/README.md).
+
+use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
+
+use super::spatial::{Force, Inertia, Motion};
+use crate::model::{JointModel, Placement};
+
+/// A placement rotation within this distance (per entry) of a signed permutation is taken
+/// as that exact permutation: `cos(π/2)` is `6.1e-17` in double precision, not 0, so a
+/// twist of 90° read from a table is never exact.
+const PERMUTATION_TOLERANCE: f64 = 1e-12;
+
+/// The six orders of three things: `pick([x₀, x₁, x₂])` is `[x_{k₀}, x_{k₁}, x_{k₂}]`.
+/// A `match` on it moves registers; indexing by stored numbers would go through memory.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Order {
+    K012,
+    K021,
+    K102,
+    K120,
+    K201,
+    K210,
+}
+
+impl Order {
+    fn of(k: [usize; 3]) -> Self {
+        match k {
+            [0, 1, 2] => Order::K012,
+            [0, 2, 1] => Order::K021,
+            [1, 0, 2] => Order::K102,
+            [1, 2, 0] => Order::K120,
+            [2, 0, 1] => Order::K201,
+            _ => Order::K210,
+        }
+    }
+
+    #[inline(always)]
+    fn pick<T: Copy>(self, [x0, x1, x2]: [T; 3]) -> [T; 3] {
+        match self {
+            Order::K012 => [x0, x1, x2],
+            Order::K021 => [x0, x2, x1],
+            Order::K102 => [x1, x0, x2],
+            Order::K120 => [x1, x2, x0],
+            Order::K201 => [x2, x0, x1],
+            Order::K210 => [x2, x1, x0],
+        }
+    }
+}
+
+/// A signed permutation matrix: row `r` holds `sign[r]` in column `col[r]`, zeros elsewhere.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct SignedPermutation {
+    col: [usize; 3],
+    sign: [f64; 3],
+    /// `col` as an [`Order`].
+    rows: Order,
+    /// The inverse order: column `k` holds its entry in row `inverse[k]`.
+    columns: Order,
+    /// `sign` in column order: column `k`'s entry.
+    column_sign: [f64; 3],
+    /// The matrix itself.
+    matrix: Matrix3<f64>,
+}
+
+impl SignedPermutation {
+    /// The signed permutation that `r` is (to [`PERMUTATION_TOLERANCE`] per entry), if any.
+    pub(crate) fn near(r: &Matrix3<f64>) -> Option<Self> {
+        let mut col = [0; 3];
+        let mut sign = [0.0; 3];
+        let mut row_of = [usize::MAX; 3];
+        for row in 0..3 {
+            let mut unit = None;
+            for c in 0..3 {
+                let x = r[(row, c)];
+                if (x.abs() - 1.0).abs() <= PERMUTATION_TOLERANCE {
+                    if unit.is_some() {
+                        return None;
+                    }
+                    unit = Some((c, x.signum()));
+                } else if x.abs() > PERMUTATION_TOLERANCE {
+                    return None;
+                }
+            }
+            let (c, s) = unit?;
+            if row_of[c] != usize::MAX {
+                return None;
+            }
+            row_of[c] = row;
+            col[row] = c;
+            sign[row] = s;
+        }
+        Some(SignedPermutation {
+            col,
+            sign,
+            rows: Order::of(col),
+            columns: Order::of(row_of),
+            column_sign: row_of.map(|r| sign[r]),
+            matrix: Matrix3::from_fn(|r, c| if col[r] == c { sign[r] } else { 0.0 }),
+        })
+    }
+
+    /// The matrix itself.
+    pub(crate) fn to_matrix(self) -> Matrix3<f64> {
+        self.matrix
+    }
+
+    /// `P v`: entry `r` is `sign[r] v[col[r]]`.
+    #[inline(always)]
+    fn apply(&self, v: &Vector3<f64>) -> Vector3<f64> {
+        let [a, b, c] = self.rows.pick([v.x, v.y, v.z]);
+        Vector3::new(self.sign[0] * a, self.sign[1] * b, self.sign[2] * c)
+    }
+
+    /// `A P R_z(q)` with `(c, s) = (cos q, sin q)`: column `k` of `A P` is `column_sign[k]`
+    /// times column `inverse[k]` of `A` (`w_k`); the signs go into the scalars:
+    /// `(c σ₀ w₀ + s σ₁ w₁, c σ₁ w₁ - s σ₀ w₀, σ₂ w₂)`.
+    #[inline(always)]
+    fn right_of_rotated(&self, a: &Matrix3<f64>, c: f64, s: f64) -> Matrix3<f64> {
+        let [w0, w1, w2] = self.columns.pick([
+            a.column(0).into_owned(),
+            a.column(1).into_owned(),
+            a.column(2).into_owned(),
+        ]);
+        let [s0, s1, s2] = self.column_sign;
+        let (c0, c1, s0, s1) = (c * s0, c * s1, s * s0, s * s1);
+        Matrix3::from_columns(&[w0 * c0 + w1 * s1, w1 * c1 - w0 * s0, w2 * s2])
+    }
+}
+
+/// `R_z(q) v = (c v_x - s v_y, s v_x + c v_y, v_z)` with `(c, s) = (cos q, sin q)`.
+#[inline]
+fn rotate_z(c: f64, s: f64, v: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(c * v.x - s * v.y, s * v.x + c * v.y, v.z)
+}
+
+/// `A R_z(q)`: columns `(c a₀ + s a₁, c a₁ - s a₀, a₂)`.
+#[inline(always)]
+fn right_rotate_z(c: f64, s: f64, [a0, a1, a2]: [Vector3<f64>; 3]) -> Matrix3<f64> {
+    Matrix3::from_columns(&[a0 * c + a1 * s, a1 * c - a0 * s, a2])
+}
+
+/// The columns of `a`.
+#[inline(always)]
+fn columns(a: &Matrix3<f64>) -> [Vector3<f64>; 3] {
+    [
+        a.column(0).into_owned(),
+        a.column(1).into_owned(),
+        a.column(2).into_owned(),
+    ]
+}
+
+/// The constant part of a joint, chosen once per model: the factored form when it applies.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum JointFrame {
+    /// Turns about its own z axis; placement `(P, p)` with `P` a signed permutation.
+    Twist {
+        permutation: SignedPermutation,
+        translation: Vector3<f64>,
+    },
+    /// Any other joint: `X = P R(axis, q)` in full.
+    General,
+}
+
+impl JointFrame {
+    /// The factored form of `joint` if it has one.
+    pub(crate) fn of(joint: &JointModel) -> Self {
+        let turns_about_z = joint.axis == Vector3::z();
+        match SignedPermutation::near(&joint.placement.rotation) {
+            Some(permutation) if turns_about_z => JointFrame::Twist {
+                permutation,
+                translation: joint.placement.translation,
+            },
+            _ => JointFrame::General,
+        }
+    }
+
+    /// The pose of the joint's body in its parent at angle `q` (rad), dense, and
+    /// `(cos q, sin q)` for the factored operations (unused by a general joint).
+    #[inline]
+    pub(crate) fn at(&self, joint: &JointModel, q: f64) -> (Placement, (f64, f64)) {
+        match self {
+            JointFrame::Twist {
+                permutation,
+                translation,
+            } => {
+                let (s, c) = q.sin_cos();
+                let rotation = right_rotate_z(c, s, columns(&permutation.to_matrix()));
+                (Placement::new(rotation, *translation), (c, s))
+            }
+            JointFrame::General => {
+                let rotation = if joint.axis == Vector3::z() {
+                    let (s, c) = q.sin_cos();
+                    right_rotate_z(c, s, columns(&joint.placement.rotation))
+                } else {
+                    joint.placement.rotation * crate::model::rotation_about_axis(&joint.axis, q)
+                };
+                (
+                    Placement::new(rotation, joint.placement.translation),
+                    (1.0, 0.0),
+                )
+            }
+        }
+    }
+}
+
+/// The transform across one joint at one `q` (the pose of body `i` in body `i-1`), a view
+/// of what the workspace holds for it.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct JointTransform<'a> {
+    frame: &'a JointFrame,
+    c: f64,
+    s: f64,
+    dense: &'a Placement,
+}
+
+impl<'a> JointTransform<'a> {
+    /// From the joint's frame, its `(cos q, sin q)` and its dense pose (see [`JointFrame::at`]).
+    #[inline(always)]
+    pub(crate) fn new(frame: &'a JointFrame, (c, s): (f64, f64), dense: &'a Placement) -> Self {
+        JointTransform { frame, c, s, dense }
+    }
+
+    /// `s · f` for the joint's motion axis `s` (in its body's coordinates): the power of a
+    /// unit joint rate against `f`; `n_z` when factored (`s = (z, 0)`).
+    #[inline(always)]
+    pub(crate) fn axis_dot(&self, axis: &Motion, f: &Force) -> f64 {
+        match self.frame {
+            JointFrame::Twist { .. } => f.ang.z,
+            JointFrame::General => axis.dot(f),
+        }
+    }
+
+    /// `s · v` for the joint's motion axis `s` and a 6-vector `v` (angular part first):
+    /// `v₂` when factored.
+    #[inline(always)]
+    pub(crate) fn axis_dot6(&self, axis: &Vector6<f64>, v: &Vector6<f64>) -> f64 {
+        match self.frame {
+            JointFrame::Twist { .. } => v[2],
+            JointFrame::General => axis.dot(v),
+        }
+    }
+
+    /// `M s` for the joint's motion axis `s` and a 6x6 `M`: `M`'s column 2 when factored.
+    #[inline(always)]
+    pub(crate) fn times_axis6(&self, m: &Matrix6<f64>, axis: &Vector6<f64>) -> Vector6<f64> {
+        match self.frame {
+            JointFrame::Twist { .. } => m.column(2).into_owned(),
+            JointFrame::General => m * axis,
+        }
+    }
+
+    /// `I s` for the joint's motion axis `s`: `(Ī s_ω, -h × s_ω)`; `(Ī e_z, (-h_y, h_x, 0))`
+    /// when factored.
+    #[inline(always)]
+    pub(crate) fn inertia_times_axis(&self, inertia: &Inertia, axis: &Motion) -> Force {
+        match self.frame {
+            JointFrame::Twist { .. } => Force {
+                ang: inertia.i_origin.column(2).into_owned(),
+                lin: Vector3::new(-inertia.h.y, inertia.h.x, 0.0),
+            },
+            JointFrame::General => *inertia * *axis,
+        }
+    }
+
+    /// Force from child to parent coordinates (`Xᵀ f`): `f = R f_i`, `n = R n_i + p × f`,
+    /// with `R v = P R_z(q) v` when factored.
+    #[inline(always)]
+    pub(crate) fn force_to_parent(&self, f: &Force) -> Force {
+        match self.frame {
+            JointFrame::Twist {
+                permutation,
+                translation,
+            } => {
+                let lin = permutation.apply(&rotate_z(self.c, self.s, &f.lin));
+                let ang = permutation.apply(&rotate_z(self.c, self.s, &f.ang));
+                Force {
+                    ang: ang + translation.cross(&lin),
+                    lin,
+                }
+            }
+            JointFrame::General => self.dense.force_to_parent(f),
+        }
+    }
+
+    /// The child's pose in the world from its parent's: `⁰T_i = ⁰T_{i-1} X_i`, with
+    /// `⁰R_i = (⁰R_{i-1} P) R_z(q)` when factored.
+    #[inline(always)]
+    pub(crate) fn child_pose(&self, parent: &Placement) -> Placement {
+        match self.frame {
+            JointFrame::Twist {
+                permutation,
+                translation,
+            } => Placement::new(
+                permutation.right_of_rotated(&parent.rotation, self.c, self.s),
+                parent.rotation * translation + parent.translation,
+            ),
+            JointFrame::General => *parent * *self.dense,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::rotation_about_axis;
+
+    fn twisted_joint(rpy: [f64; 3]) -> JointModel {
+        JointModel {
+            name: "j".into(),
+            placement: Placement::from_xyz_rpy([0.1, -0.2, 0.3], rpy),
+            axis: Vector3::z(),
+            position_limits: [-3.0, 3.0],
+            velocity_limit: 1.0,
+            effort_limit: 1.0,
+            armature: 0.0,
+            friction: Default::default(),
+        }
+    }
+
+    #[test]
+    fn permutations_are_recognised_only_near_exact() {
+        let half_pi = std::f64::consts::FRAC_PI_2;
+        let r = Placement::from_xyz_rpy([0.0; 3], [-half_pi, 0.0, half_pi]).rotation;
+        let p = SignedPermutation::near(&r).expect("a 90° twist is a signed permutation");
+        assert!((p.to_matrix() - r).amax() < 1e-15);
+        let tilted = Placement::from_xyz_rpy([0.0; 3], [half_pi + 1e-9, 0.0, 0.0]).rotation;
+        assert_eq!(SignedPermutation::near(&tilted), None);
+        assert_eq!(SignedPermutation::near(&Matrix3::from_element(1.0)), None);
+    }
+
+    #[test]
+    fn the_factored_transform_matches_the_dense_one() {
+        let half_pi = std::f64::consts::FRAC_PI_2;
+        let joint = twisted_joint([half_pi, 0.0, -half_pi]);
+        let frame = JointFrame::of(&joint);
+        assert!(matches!(frame, JointFrame::Twist { .. }));
+        let q = 0.7;
+        let (placement, cos_sin) = frame.at(&joint, q);
+        let x = JointTransform::new(&frame, cos_sin, &placement);
+        let dense = Placement::new(
+            joint.placement.rotation * rotation_about_axis(&Vector3::z(), q),
+            joint.placement.translation,
+        );
+        assert!((placement.rotation - dense.rotation).amax() < 1e-15);
+        let f = Force {
+            ang: Vector3::new(0.3, -1.2, 2.0),
+            lin: Vector3::new(-4.0, 0.5, 1.5),
+        };
+        let (fa, fb) = (x.force_to_parent(&f), dense.force_to_parent(&f));
+        assert!((fa.ang - fb.ang).amax() < 1e-14 && (fa.lin - fb.lin).amax() < 1e-14);
+        let inertia = Inertia::from_com(
+            2.5,
+            &Vector3::new(0.05, -0.02, 0.1),
+            &Matrix3::new(0.3, 0.01, -0.02, 0.01, 0.2, 0.03, -0.02, 0.03, 0.1),
+        );
+        let axis = Motion::new(Vector3::z(), Vector3::zeros());
+        let (ia, ib) = (x.inertia_times_axis(&inertia, &axis), inertia * axis);
+        assert_eq!((ia.ang, ia.lin), (ib.ang, ib.lin));
+        assert_eq!(x.axis_dot(&axis, &f), axis.dot(&f));
+        let m6 = inertia.to_matrix();
+        let s6 = axis.to_vector();
+        assert_eq!(x.times_axis6(&m6, &s6), m6 * s6);
+        assert_eq!(x.axis_dot6(&s6, &f.to_vector()), s6.dot(&f.to_vector()));
+        let parent = Placement::from_xyz_rpy([0.4, 0.1, -0.3], [0.2, -0.5, 1.1]);
+        let (pa, pb) = (x.child_pose(&parent), parent * dense);
+        assert!((pa.rotation - pb.rotation).amax() < 1e-15);
+        assert!((pa.translation - pb.translation).amax() < 1e-15);
+    }
+
+    #[test]
+    fn the_algorithms_agree_with_and_without_the_factored_form() {
+        let model = crate::config::load_model::<7>(
+            &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("configs/robots/panda/panda.urdf"),
+        )
+        .unwrap();
+        let mut factored = crate::dynamics::Workspace::new(&model);
+        assert!(factored
+            .joint_frame
+            .iter()
+            .all(|f| matches!(f, JointFrame::Twist { .. })));
+        let mut dense = factored.clone();
+        dense.joint_frame = [JointFrame::General; 7];
+        let q = crate::dynamics::JointVector::<7>::from_fn(|i, _| 0.3 * i as f64 - 0.8);
+        let qd = crate::dynamics::JointVector::<7>::from_fn(|i, _| 1.0 - 0.25 * i as f64);
+        let m = crate::dynamics::crba(&model, &mut factored, &q);
+        let m_dense = crate::dynamics::crba(&model, &mut dense, &q);
+        assert!((m - m_dense).amax() < 1e-14, "{}", (m - m_dense).amax());
+        let a = crate::dynamics::aba(&model, &mut factored, &q, &qd, &qd);
+        let a_dense = crate::dynamics::aba(&model, &mut dense, &q, &qd, &qd);
+        assert!((a - a_dense).amax() < 1e-12 * a_dense.amax());
+        crate::dynamics::forward_kinematics(&model, &mut factored, &q);
+        crate::dynamics::forward_kinematics(&model, &mut dense, &q);
+        let (t, t_dense) = (
+            crate::dynamics::flange_pose(&model, &factored),
+            crate::dynamics::flange_pose(&model, &dense),
+        );
+        assert!((t - t_dense).amax() < 1e-15);
+    }
+
+    #[test]
+    fn other_joints_stay_dense() {
+        let mut joint = twisted_joint([0.3, 0.0, 0.0]);
+        assert_eq!(JointFrame::of(&joint), JointFrame::General);
+        joint.placement = Placement::IDENTITY;
+        joint.axis = Vector3::y();
+        assert_eq!(JointFrame::of(&joint), JointFrame::General);
+    }
+}
