@@ -54,12 +54,12 @@ impl Order {
     }
 }
 
-/// A signed permutation matrix: row `r` holds `sign[r]` in column `col[r]`, zeros elsewhere.
+/// A signed permutation matrix: row `r` holds `sign[r]` in column `col[r]`, zeros elsewhere
+/// (`col` kept as the [`Order`] `rows`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct SignedPermutation {
-    col: [usize; 3],
     sign: [f64; 3],
-    /// `col` as an [`Order`].
+    /// `col` as an [`Order`]: `rows.pick(v)[r] = v[col[r]]`.
     rows: Order,
     /// The inverse order: column `k` holds its entry in row `inverse[k]`.
     columns: Order,
@@ -97,7 +97,6 @@ impl SignedPermutation {
             sign[row] = s;
         }
         Some(SignedPermutation {
-            col,
             sign,
             rows: Order::of(col),
             columns: Order::of(row_of),
