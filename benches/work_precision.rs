@@ -21,6 +21,10 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
+#[allow(dead_code)]
+#[path = "../tests/common/trajectory_csv.rs"]
+mod trajectory_csv;
+
 use armhil::plant::Integrator;
 use armhil::plot::{plot_work_precision, WorkPrecisionSeries};
 use armhil::scenario::Scenario;
@@ -91,31 +95,21 @@ fn fail(message: &str) -> ! {
     std::process::exit(2)
 }
 
-/// `t,q1..q6` columns of a trajectory CSV (a `#` comment line allowed, header required).
+/// The `t,q1..q6` columns of a trajectory CSV (the tests' reader, `#` lines skipped).
 fn read_q_csv(path: &Path) -> Samples {
-    let text =
-        std::fs::read_to_string(path).unwrap_or_else(|e| fail(&format!("{}: {e}", path.display())));
-    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
-    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let table = trajectory_csv::read_trajectory_csv(path).unwrap_or_else(|e| fail(&e));
     let columns: Vec<usize> = ["t", "q1", "q2", "q3", "q4", "q5", "q6"]
         .iter()
         .map(|name| {
-            header
-                .iter()
-                .position(|h| h == name)
+            table
+                .column(name)
                 .unwrap_or_else(|| fail(&format!("{}: no column '{name}'", path.display())))
         })
         .collect();
-    lines
-        .map(|line| {
-            let cells: Vec<&str> = line.split(',').collect();
-            std::array::from_fn(|k| {
-                cells
-                    .get(columns[k])
-                    .and_then(|c| c.parse().ok())
-                    .unwrap_or_else(|| fail(&format!("{}: bad row '{line}'", path.display())))
-            })
-        })
+    table
+        .rows
+        .iter()
+        .map(|row| std::array::from_fn(|k| row[columns[k]]))
         .collect()
 }
 

@@ -122,11 +122,7 @@ impl SignedPermutation {
     /// `(c σ₀ w₀ + s σ₁ w₁, c σ₁ w₁ - s σ₀ w₀, σ₂ w₂)`.
     #[inline(always)]
     fn right_of_rotated(&self, a: &Matrix3<f64>, c: f64, s: f64) -> Matrix3<f64> {
-        let [w0, w1, w2] = self.columns.pick([
-            a.column(0).into_owned(),
-            a.column(1).into_owned(),
-            a.column(2).into_owned(),
-        ]);
+        let [w0, w1, w2] = self.columns.pick(columns(a));
         let [s0, s1, s2] = self.column_sign;
         let (c0, c1, s0, s1) = (c * s0, c * s1, s * s0, s * s1);
         Matrix3::from_columns(&[w0 * c0 + w1 * s1, w1 * c1 - w0 * s0, w2 * s2])
