@@ -1,7 +1,8 @@
 //! Timing benchmarks on the machine's two cores (a harness, not criterion: it needs two
 //! processes and absolute clocks). Nothing here asserts a time.
 //!
-//! `cargo bench --bench timing` (about 5 min; `-- --quick` for about 1 min) writes
+//! `cargo bench --bench timing` (about 5 min; `-- --quick` for about 1 min; `--transport-only`
+//! for the transport tables alone, `--transports iox2-events,pipe` for some of their rows) writes
 //! `target/bench-report/timing.md` with the tables, .hgrm files and PNG plots:
 //! - transport: state/torque round trip between two processes, flat out and paced at 1 kHz,
 //!   armhil over iceoryx2 (event wake-ups, busy-poll), UDP on 127.0.0.1, a Unix datagram
@@ -28,40 +29,47 @@ use std::time::{Duration, Instant};
 mod domain;
 
 use armhil::timing::{self, monotonic_ns, LatencyHistogram, RtOptions, TickWait};
-use armhil::transport::{ControllerEndpoint, PlantEndpoint};
+use armhil::transport::{ControllerEndpoint, PlantEndpoint, Wakeup};
 use armhil::wire::{plant_flags, StateSample, TorqueSample};
 
-const STATE_BYTES: usize = 128;
-const TORQUE_BYTES: usize = 80;
+/// The socket and pipe rows move the wire's own sizes (296 and 168 bytes).
+const STATE_BYTES: usize = std::mem::size_of::<StateSample>();
+const TORQUE_BYTES: usize = std::mem::size_of::<TorqueSample>();
 const STOP: u8 = 0xFF;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Transport {
     Iceoryx2Events,
+    Iceoryx2StockEvents,
     Iceoryx2BusyPoll,
     Udp,
     UnixDatagram,
     Pipe,
+    Futex,
     ShmSpin,
 }
 
 impl Transport {
-    const ALL: [Transport; 6] = [
+    const ALL: [Transport; 8] = [
         Transport::Iceoryx2Events,
+        Transport::Iceoryx2StockEvents,
         Transport::Iceoryx2BusyPoll,
         Transport::Udp,
         Transport::UnixDatagram,
         Transport::Pipe,
+        Transport::Futex,
         Transport::ShmSpin,
     ];
 
     fn name(self) -> &'static str {
         match self {
-            Transport::Iceoryx2Events => "armhil iceoryx2 events",
+            Transport::Iceoryx2Events => "armhil iceoryx2, futex events (armhil's peers)",
+            Transport::Iceoryx2StockEvents => "armhil iceoryx2, stock ipc events (raw peers)",
             Transport::Iceoryx2BusyPoll => "armhil iceoryx2 busy-poll",
             Transport::Udp => "UDP 127.0.0.1",
             Transport::UnixDatagram => "Unix datagram",
             Transport::Pipe => "pipe ping-pong (floor, blocking)",
+            Transport::Futex => "futex ping-pong in shared memory (floor, blocking)",
             Transport::ShmSpin => "shared-memory spin (floor, polling)",
         }
     }
@@ -69,11 +77,22 @@ impl Transport {
     fn tag(self) -> &'static str {
         match self {
             Transport::Iceoryx2Events => "iox2-events",
+            Transport::Iceoryx2StockEvents => "iox2-stock",
             Transport::Iceoryx2BusyPoll => "iox2-busy",
             Transport::Udp => "udp",
             Transport::UnixDatagram => "unix",
             Transport::Pipe => "pipe",
+            Transport::Futex => "futex",
             Transport::ShmSpin => "shm",
+        }
+    }
+
+    /// The iceoryx2 rows, with the controller side's wake-up services.
+    fn iceoryx2(self) -> Option<Wakeup> {
+        match self {
+            Transport::Iceoryx2Events | Transport::Iceoryx2BusyPoll => Some(Wakeup::Futex),
+            Transport::Iceoryx2StockEvents => Some(Wakeup::Stock),
+            _ => None,
         }
     }
 
@@ -149,6 +168,9 @@ struct Udp(UdpSocket, std::net::SocketAddr);
 struct Unix(UnixDatagram, PathBuf);
 struct Pipe(std::fs::File, std::fs::File);
 struct Shm(*mut u8);
+/// Two futex words (ping's, pong's) in a shared mapping: a side stores the seq into its word,
+/// wakes the other, and sleeps on the other's word until it holds the seq.
+struct FutexFloor(*mut u8);
 
 fn message(seq: u64, len: usize) -> [u8; STATE_BYTES] {
     let mut buf = [0u8; STATE_BYTES];
@@ -256,6 +278,68 @@ impl Side for Shm {
     }
 }
 
+impl FutexFloor {
+    fn words(&self) -> (&std::sync::atomic::AtomicU32, &std::sync::atomic::AtomicU32) {
+        // SAFETY: the mapping is 4096 bytes, 64-byte aligned offsets, shared by both sides.
+        unsafe {
+            (
+                &*(self.0 as *const std::sync::atomic::AtomicU32),
+                &*(self.0.add(64) as *const std::sync::atomic::AtomicU32),
+            )
+        }
+    }
+}
+
+/// `futex(2)` on a word shared between processes.
+fn futex(word: &std::sync::atomic::AtomicU32, op: libc::c_int, value: u32) {
+    // SAFETY: a live, aligned word; no timeout.
+    unsafe {
+        libc::syscall(
+            libc::SYS_futex,
+            word.as_ptr(),
+            op,
+            value,
+            std::ptr::null::<libc::timespec>(),
+        )
+    };
+}
+
+/// Sleeps until `word` leaves `seen`, returns its value.
+fn futex_wait_change(word: &std::sync::atomic::AtomicU32, seen: u32) -> u32 {
+    loop {
+        let v = word.load(Ordering::Acquire);
+        if v != seen {
+            return v;
+        }
+        futex(word, libc::FUTEX_WAIT, seen);
+    }
+}
+
+impl Side for FutexFloor {
+    fn ping(&mut self, seq: u64) {
+        let (ping, pong) = self.words();
+        let before = pong.load(Ordering::Acquire);
+        ping.store(seq as u32, Ordering::Release);
+        futex(ping, libc::FUTEX_WAKE, 1);
+        futex_wait_change(pong, before);
+    }
+    fn stop(&mut self) {
+        let ping = self.words().0;
+        ping.store(u32::MAX, Ordering::Release);
+        futex(ping, libc::FUTEX_WAKE, 1);
+    }
+    fn pong(&mut self) -> bool {
+        let (ping, pong) = self.words();
+        let v = futex_wait_change(ping, pong.load(Ordering::Acquire));
+        if v == u32::MAX {
+            return false;
+        }
+        pong.store(v, Ordering::Release);
+        futex(pong, libc::FUTEX_WAKE, 1);
+        true
+    }
+}
+
 fn shm_map(path: &Path) -> *mut u8 {
     let file = std::fs::OpenOptions::new()
         .read(true)
@@ -291,10 +375,13 @@ const DOMAIN: &str = "armhilbench_";
 fn pong_main(transport: Transport, dir: &Path, cpu: usize) {
     pin(cpu);
     let mut side: Box<dyn Side> = match transport {
-        Transport::Iceoryx2Events | Transport::Iceoryx2BusyPoll => {
+        Transport::Iceoryx2Events
+        | Transport::Iceoryx2StockEvents
+        | Transport::Iceoryx2BusyPoll => {
             let prefix = dir.file_name().unwrap().to_string_lossy().replace('.', "_");
+            let wakeup = transport.iceoryx2().unwrap();
             Box::new(Iox2Pong(
-                ControllerEndpoint::open(DOMAIN, &prefix, 0, Some(6)).unwrap(),
+                ControllerEndpoint::open_with(DOMAIN, &prefix, 0, Some(6), wakeup).unwrap(),
                 transport.spins(),
                 None,
             ))
@@ -325,6 +412,7 @@ fn pong_main(transport: Transport, dir: &Path, cpu: usize) {
             Box::new(Pipe(to_ping, from_ping))
         }
         Transport::ShmSpin => Box::new(Shm(shm_map(&dir.join("shm")))),
+        Transport::Futex => Box::new(FutexFloor(shm_map(&dir.join("shm")))),
     };
     while side.pong() {}
 }
@@ -351,7 +439,9 @@ fn transport_row(
     std::fs::create_dir_all(&dir).unwrap();
     pin(0);
     let (mut side, child): (Box<dyn Side>, Child) = match transport {
-        Transport::Iceoryx2Events | Transport::Iceoryx2BusyPoll => {
+        Transport::Iceoryx2Events
+        | Transport::Iceoryx2StockEvents
+        | Transport::Iceoryx2BusyPoll => {
             let prefix = dir.file_name().unwrap().to_string_lossy().replace('.', "_");
             let ping = PlantEndpoint::open(DOMAIN, &prefix, 0, 6).unwrap();
             let child = spawn_pong(transport, &dir, pong_cpu);
@@ -398,6 +488,11 @@ fn transport_row(
             let p = shm_map(&dir.join("shm"));
             let child = spawn_pong(transport, &dir, pong_cpu);
             (Box::new(Shm(p)), child)
+        }
+        Transport::Futex => {
+            let p = shm_map(&dir.join("shm"));
+            let child = spawn_pong(transport, &dir, pong_cpu);
+            (Box::new(FutexFloor(p)), child)
         }
     };
     let mut h = LatencyHistogram::new(format!(
@@ -776,8 +871,8 @@ fn main() {
     let mut md = format!(
         "# armhil timing report\n\nMachine: {} vCPU, {}; `cargo bench --bench timing{}`; ping on core 0. \
          All rows of a table were measured in the same run; /dev/cpu_dma_latency is held at 0 by the \
-         harness during the transport rows (as armhil and cyclictest do). Payloads: 128-byte state, \
-         80-byte answer.\n\n",
+         harness during the transport rows (as armhil and cyclictest do). Payloads: the wire's \
+         296-byte state and 168-byte torque.\n\n",
         std::thread::available_parallelism().map_or(0, |n| n.get()),
         std::fs::read_to_string("/proc/sys/kernel/osrelease").unwrap_or_default().trim(),
         if quick { " -- --quick" } else { "" }
@@ -787,13 +882,23 @@ fn main() {
         ..Default::default()
     });
 
-    // Transport.
+    // Transport (`--transports TAG,TAG` for some rows only; the floors are always run).
+    let chosen: Vec<Transport> = match value("--transports") {
+        Some(tags) => Transport::ALL
+            .into_iter()
+            .filter(|t| {
+                [Transport::Pipe, Transport::Futex, Transport::ShmSpin].contains(t)
+                    || tags.split(',').any(|tag| tag == t.tag())
+            })
+            .collect(),
+        None => Transport::ALL.to_vec(),
+    };
     for paced in [true, false] {
         let n = if paced { paced_n } else { flat_n };
         let mut rows = Vec::new();
         let mut histograms = Vec::new();
         for pong_cpu in [1usize, 0] {
-            let measured: Vec<(Transport, LatencyHistogram)> = Transport::ALL
+            let measured: Vec<(Transport, LatencyHistogram)> = chosen
                 .iter()
                 .map(|&t| {
                     // Two spinning peers on one core only take turns at the scheduler's pace.
@@ -809,25 +914,28 @@ fn main() {
                     (t, transport_row(t, pong_cpu, paced, n))
                 })
                 .collect();
-            let pipe = &measured
-                .iter()
-                .find(|(t, _)| *t == Transport::Pipe)
-                .unwrap()
-                .1;
-            let shm = &measured
-                .iter()
-                .find(|(t, _)| *t == Transport::ShmSpin)
-                .unwrap()
-                .1;
+            let of = |wanted: Transport| &measured.iter().find(|(t, _)| *t == wanted).unwrap().1;
+            // The blocking floor: the faster of the two at p50, in this run.
+            let (pipe, futex) = (of(Transport::Pipe), of(Transport::Futex));
+            let blocking = if futex.percentile_us(50.0) <= pipe.percentile_us(50.0) {
+                futex
+            } else {
+                pipe
+            };
+            let shm = of(Transport::ShmSpin);
             for (t, h) in &measured {
-                let floor = if t.spins() { shm } else { pipe };
+                let floor = if t.spins() { shm } else { blocking };
                 rows.push(row(h, Some(floor)));
                 write_hgrm(&out, h);
             }
             histograms.extend(measured.into_iter().map(|(_, h)| h));
         }
         let label = if paced { "paced at 1 kHz" } else { "flat out" };
-        md += &table(&format!("Round trip, {label}"), &rows, "÷ floor p50 / p99");
+        md += &table(
+            &format!("Round trip, {label}"),
+            &rows,
+            "÷ floor p50 / p99 (blocking rows: the faster of pipe and futex at p50; polling rows: shm spin)",
+        );
         let png = format!("transport-{}.png", if paced { "paced" } else { "flat" });
         let cross: Vec<&LatencyHistogram> = histograms
             .iter()
@@ -840,6 +948,13 @@ fn main() {
         )
         .unwrap();
         md += &format!("\n![{label}]({png})\n\n");
+    }
+
+    if args.iter().any(|a| a == "--transport-only") {
+        std::fs::write(out.join("timing.md"), &md).unwrap();
+        println!("{md}");
+        domain::remove_domain(DOMAIN);
+        return;
     }
 
     // Loop jitter.

@@ -7,6 +7,7 @@ use clap::Parser;
 use armhil::hil_args;
 
 use armhil::hil::FaultInjection;
+use armhil::transport::Wakeup;
 use hil_args::{exit, HilArgs};
 
 /// Run the scenario's built-in controller (computed torque, PD + gravity, open loop) against
@@ -20,6 +21,10 @@ struct Cli {
     /// stall:TICK:MS, abort:TICK, flood:TICK, future-seq:TICK.
     #[arg(long)]
     inject: Option<FaultInjection>,
+    /// Wake-up services: futex (armhil's, the default) or stock (iceoryx2's ipc events, as a
+    /// raw iceoryx2 peer uses them; for comparisons). The plant serves both.
+    #[arg(long, value_enum, default_value = "futex")]
+    wakeup: Wakeup,
 }
 
 fn main() -> ExitCode {
@@ -44,6 +49,7 @@ fn run<const N: usize>(cli: &Cli, loaded: hil_args::Loaded) -> ExitCode {
         hil: scenario.hil.clone(),
         inject: cli.inject,
         run_token: cli.hil.run_token,
+        wakeup: cli.wakeup,
     };
     match armhil::hil::run_controller(&mut setup.controller, &options) {
         Ok(outcome) => {

@@ -39,6 +39,7 @@ fn main() -> std::process::ExitCode {
         hil: armhil::scenario::HilConfig::default().without_rt(),
         inject: None,
         run_token: 0,
+        wakeup: armhil::transport::Wakeup::Futex,
     };
     match armhil::hil::run_controller(&mut controller, &options) {
         Ok(outcome) => {

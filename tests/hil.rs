@@ -18,10 +18,23 @@ const LIMIT: Duration = Duration::from_secs(60);
 
 #[test]
 fn lockstep_pair_is_bit_identical_to_the_offline_run() {
+    lockstep_pair("lockstep", "futex");
+}
+
+/// A controller that wakes and is woken through iceoryx2's stock ipc events (as a raw
+/// iceoryx2 peer is) drives the plant exactly as an armhil one does.
+#[test]
+fn a_stock_wakeup_controller_in_lockstep_is_the_offline_run() {
+    lockstep_pair("stock", "stock");
+}
+
+/// The default scenario in lockstep, armhil-controller with the given wake-ups: the recording
+/// is `armhil sim`'s, bit for bit.
+fn lockstep_pair(tag: &str, wakeup: &str) {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let iso = Isolation::new("lockstep");
+    let iso = Isolation::new(tag);
     let plant = iso.plant(&["--mode", "lockstep"]);
-    let controller = iso.controller(&["--mode", "lockstep"]);
+    let controller = iso.controller(&["--mode", "lockstep", "--wakeup", wakeup]);
     let c = finish(controller, LIMIT);
     let p = finish(plant, LIMIT);
     assert!(p.status.success(), "plant: {}", stderr(&p));
@@ -30,7 +43,7 @@ fn lockstep_pair_is_bit_identical_to_the_offline_run() {
     assert_bit_identical_to_sim(
         &iso.out.join("trajectory.csv"),
         &iso.out.join("sim"),
-        "armhil-controller",
+        &format!("armhil-controller --wakeup {wakeup}"),
     );
     let report = iso.report();
     assert_eq!(report["missed"], 0);
@@ -208,11 +221,32 @@ fn realtime_run_completes_with_a_report() {
 
 #[test]
 fn killed_controller_faults_the_plant_safely_and_a_restarted_one_reconnects() {
+    kill_and_restart("kill", "futex");
+}
+
+/// The plant waits on the stock wake-up while a raw iceoryx2 peer's notifier is attached and
+/// on its futex one otherwise: a stock controller that dies, then an armhil one, is the same
+/// fault and resume.
+#[test]
+fn a_stock_wakeup_controller_that_dies_is_followed_by_a_futex_one() {
+    kill_and_restart("killstock", "stock");
+}
+
+/// A first controller (wake-ups `first_wakeup`) dies at tick 800, a second one (futex)
+/// takes over: the plant brakes in between and tracks again after.
+fn kill_and_restart(tag: &str, first_wakeup: &str) {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let iso = Isolation::new("kill");
+    let iso = Isolation::new(tag);
     let plant = iso.plant(&["--require", "0", "--duration", "3"]);
     // The first controller dies without cleaning up at tick 800 (as kill -9 would).
-    let first = iso.controller(&["--duration", "3", "--inject", "abort:800"]);
+    let first = iso.controller(&[
+        "--duration",
+        "3",
+        "--inject",
+        "abort:800",
+        "--wakeup",
+        first_wakeup,
+    ]);
     let f = finish(first, LIMIT);
     assert!(!f.status.success());
     std::thread::sleep(Duration::from_millis(300));

@@ -8,7 +8,7 @@
 //! so the delay is each way); only addresses inside those namespaces are used, and the
 //! namespaces go when the bench ends (also on Ctrl-C or a failure). `--seconds S` sets the
 //! length of each measurement (default 10), `--rounds R` how often each is repeated (default 3,
-//! alternating; the table gives medians). The markdown table is printed and written to
+//! alternating; the table gives medians), `--direct-only` measures the direct link alone. The markdown table is printed and written to
 //! `target/bench-report/remote.md`.
 //!
 //! Each ping-pong is paced at 1 kHz (296-byte ping, 168-byte answer: a state and a torque),
@@ -93,6 +93,11 @@ fn main() {
         .map(|i| args[i + 1].parse().expect("--rounds N"))
         .unwrap_or(3);
     let netns = args.iter().any(|a| a == "--netns");
+    let links = if args.iter().any(|a| a == "--direct-only") {
+        &LINKS[..1]
+    } else {
+        &LINKS[..]
+    };
     let _pm_qos = armhil::timing::apply_rt(&RtOptions {
         cpu_dma_latency_zero: true,
         ..RtOptions::default()
@@ -102,7 +107,7 @@ fn main() {
         .as_ref()
         .map_or_else(Sides::loopback, Namespaces::sides);
     let mut rows = Vec::new();
-    for (i, link) in LINKS.iter().enumerate() {
+    for (i, link) in links.iter().enumerate() {
         if armhil::timing::stop_requested() {
             break;
         }

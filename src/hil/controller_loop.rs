@@ -4,7 +4,7 @@ use crate::control::Controller;
 use crate::dynamics::JointVector;
 use crate::scenario::HilConfig;
 use crate::timing::{self, monotonic_ns, RtOptions};
-use crate::transport::{self, ControllerEndpoint, PeerState};
+use crate::transport::{self, ControllerEndpoint, PeerState, Wakeup};
 use crate::wire::{self, plant_flags, TorqueSample};
 
 use super::fault_injection::{publish_answer, FaultInjection, Injector};
@@ -21,6 +21,8 @@ pub struct ControllerRunOptions {
     /// Sent in every torque's `flags`: the token of the run that started this controller
     /// and its plant (0: none).
     pub run_token: u32,
+    /// The wake-up services (futex unless comparing with a raw iceoryx2 peer's).
+    pub wakeup: Wakeup,
 }
 
 /// Why the controller loop ended.
@@ -76,8 +78,13 @@ pub fn run_controller<const N: usize, C: Controller<N>>(
     options: &ControllerRunOptions,
 ) -> Result<ControllerExit, HilError> {
     let hil = &options.hil;
-    let endpoint =
-        ControllerEndpoint::open(&options.domain, &options.prefix, options.run_token, Some(N))?;
+    let endpoint = ControllerEndpoint::open_with(
+        &options.domain,
+        &options.prefix,
+        options.run_token,
+        Some(N),
+        options.wakeup,
+    )?;
     let _rt = timing::apply_rt_or_warn(
         "armhil-controller",
         &RtOptions {

@@ -79,6 +79,7 @@ pub fn serve<const N: usize, C: crate::control::Controller<N>>(
             hil,
             inject: None,
             run_token: 0,
+            wakeup: crate::transport::Wakeup::Futex,
         },
     )
 }

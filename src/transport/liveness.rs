@@ -81,13 +81,21 @@ pub fn prefix_holders(domain: &str, prefix: &str) -> Vec<String> {
     holders
 }
 
-/// Cleans up every dead node's resources in `domain`; returns how many were removed.
+/// Cleans up every dead node's resources in `domain` and in its futex twin (each with its
+/// own service type); returns how many were removed.
 pub fn cleanup_dead_nodes(domain: &str) -> u64 {
-    let Ok(config) = super::domain_config(domain) else {
+    let (Ok(stock), Ok(futex)) = (
+        super::domain_config(domain),
+        super::futex_domain_config(domain),
+    ) else {
         return 0;
     };
+    cleanup_in::<ipc::Service>(&stock) + cleanup_in::<super::Futex>(&futex)
+}
+
+fn cleanup_in<S: Service>(config: &Config) -> u64 {
     let mut removed = 0;
-    let _ = Node::<ipc::Service>::list(&config, |node| {
+    let _ = Node::<S>::list(config, |node| {
         if let NodeState::Dead(view) = node {
             if view.try_remove_stale_resources().is_ok() {
                 removed += 1;

@@ -1,13 +1,17 @@
 //! iceoryx2 setup for both sides, the wait strategies and peer liveness.
 //!
 //! Neither side busy-polls by default: after publishing, a side notifies the peer's event
-//! service, and the peer blocks in `Listener::timed_wait` (µs-resolution timeout). With
-//! `busy_poll` a side spins on its subscriber instead (for a dedicated core; never under
+//! service, and the peer sleeps until woken or until its deadline (µs resolution): on a futex
+//! (armhil's peers) or on the stock listener's socket (raw iceoryx2 peers; see [`wakeup`]).
+//! With `busy_poll` a side spins on its subscriber instead (for a dedicated core; never under
 //! SCHED_FIFO, which the kernel throttles).
 
 mod domain;
+mod futex_event;
 mod liveness;
 mod relay;
+mod service_types;
+mod wakeup;
 
 pub use domain::{
     domain_config, domain_from_env, domain_owner_if_not_us, restrict_domain_files, DEFAULT_DOMAIN,
@@ -18,6 +22,9 @@ pub use relay::{
     hold_presence, inbound_states, inbound_torques, outbound_states, outbound_torques, Inbound,
     Outbound, Presence,
 };
+pub use service_types::{Futex, FutexThreadsafe};
+pub use wakeup::{futex_domain_config, Wakeup};
+use wakeup::{Bell, Ring, StockBell};
 
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
@@ -83,20 +90,34 @@ pub enum TransportSetupError {
     Port { service: String, reason: String },
 }
 
-/// A node of service type `S`: `ipc::Service` for the endpoints (one thread each),
-/// `ipc_threadsafe::Service` where ports are shared between threads (the bridge). Both use the
-/// same shared memory and sockets: peers of either type meet.
+/// A node of service type `S` in `domain`: `ipc::Service` for the endpoints (one thread
+/// each), `ipc_threadsafe::Service` where ports are shared between threads (the bridge). Both
+/// use the same shared memory and sockets: peers of either type meet.
 fn node<S: Service>(name: &str, domain: &str) -> Result<Node<S>, TransportSetupError> {
+    let config = domain_config(domain).map_err(TransportSetupError::BadPrefix)?;
+    node_with(name, domain, &config)
+}
+
+/// A node of a futex service type ([`Futex`], [`FutexThreadsafe`]) in `domain`'s futex twin.
+fn futex_node<F: Service>(name: &str, domain: &str) -> Result<Node<F>, TransportSetupError> {
+    let config = futex_domain_config(domain).map_err(TransportSetupError::BadPrefix)?;
+    node_with(name, domain, &config)
+}
+
+fn node_with<S: Service>(
+    name: &str,
+    domain: &str,
+    config: &Config,
+) -> Result<Node<S>, TransportSetupError> {
     let err = |reason: String| TransportSetupError::Node {
         name: name.to_string(),
         reason,
     };
     set_log_level(LogLevel::Error);
-    let config = domain_config(domain).map_err(TransportSetupError::BadPrefix)?;
     let node_name = NodeName::new(name).map_err(|e| err(format!("{e:?}")))?;
     let node = NodeBuilder::new()
         .name(&node_name)
-        .config(&config)
+        .config(config)
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<S>()
         .map_err(|e| match domain_owner_if_not_us(domain) {
@@ -250,20 +271,17 @@ fn port_error(service: &str, e: impl std::fmt::Debug) -> TransportSetupError {
     }
 }
 
-/// The listener's socket, for `ppoll`: iceoryx2's `Listener::timed_wait` uses SO_RCVTIMEO,
-/// whose resolution here is the kernel tick (a 300 µs wait took 8 ms), so deadlines are kept
-/// with `ppoll` (hrtimer, µs resolution) and the events drained with `try_wait`.
+/// The listener's socket, for `ppoll` (see [`wakeup::Bell::wait`]).
 fn listener_fd(listener: &Listener<ipc::Service>) -> i32 {
     use iceoryx2::prelude::FileDescriptorBased;
     // SAFETY: the descriptor lives as long as the listener, which its endpoint owns.
     unsafe { listener.file_descriptor().native_handle() }
 }
 
-/// Waits on `listener` (or spins) until `done()` or the absolute time `deadline_ns`; returns
+/// Waits on `bell` (or spins) until `done()` or the absolute time `deadline_ns`; returns
 /// whether `done()` held and whether a peer-dead event arrived.
 fn wait_until<F: FnMut() -> bool>(
-    listener: &Listener<ipc::Service>,
-    fd: i32,
+    bell: &Bell,
     deadline_ns: u64,
     busy_poll: bool,
     mut done: F,
@@ -281,44 +299,34 @@ fn wait_until<F: FnMut() -> bool>(
             std::hint::spin_loop();
             continue;
         }
-        let remaining = deadline_ns - now;
-        let timeout = libc::timespec {
-            tv_sec: (remaining / 1_000_000_000) as libc::time_t,
-            tv_nsec: (remaining % 1_000_000_000) as libc::c_long,
-        };
-        let mut poll = libc::pollfd {
-            fd,
-            events: libc::POLLIN,
-            revents: 0,
-        };
-        // SAFETY: one valid pollfd and timespec; no signal mask change.
-        let ready = unsafe { libc::ppoll(&mut poll, 1, &timeout, std::ptr::null()) };
-        if ready > 0 {
-            let _ = listener.try_wait(|activation| {
-                if activation.id.as_value() == wire::EVENT_PEER_DEAD {
-                    peer_dead = true;
-                }
-            });
-        }
+        peer_dead |= bell.wait(deadline_ns - now);
     }
 }
 
-/// The four services of a prefix, opened (or created) with the one settings spec.
-struct Services<S: Service = ipc::Service> {
+/// The services of a prefix, opened (or created) with the one settings spec: samples and stock
+/// wake-ups (service type `S`) in the domain, futex wake-ups (`F`) in its futex twin.
+struct Services<S: Service = ipc::Service, F: Service = Futex> {
     node: Node<S>,
+    futex_node: Node<F>,
     names: ServiceNames,
     state: PubSub<S, StateSample>,
     torque: PubSub<S, TorqueSample>,
     state_ready: EventService<S>,
     torque_ready: EventService<S>,
+    state_ready_futex: EventService<F>,
+    torque_ready_futex: EventService<F>,
 }
 
-impl<S: Service> Services<S> {
+impl<S: Service, F: Service> Services<S, F> {
     fn open(domain: &str, prefix: &str, node_name: &str) -> Result<Self, TransportSetupError> {
         wire::validate_prefix(prefix).map_err(TransportSetupError::BadPrefix)?;
         let names = ServiceNames::new(prefix);
         let node = node(node_name, domain)?;
+        let futex_node = futex_node(node_name, domain)?;
         Ok(Services {
+            state_ready_futex: event_service(&futex_node, &names.state_ready)?,
+            torque_ready_futex: event_service(&futex_node, &names.torque_ready)?,
+            futex_node,
             state: pubsub_service(
                 &node,
                 &names.state,
@@ -372,16 +380,52 @@ fn notifier<S: Service>(
         .map_err(|e| port_error(name, e))
 }
 
-fn listener(
-    service: &EventService<ipc::Service>,
+fn listener<S: Service>(
+    service: &EventService<S>,
     name: &str,
-) -> Result<(Listener<ipc::Service>, i32), TransportSetupError> {
-    let listener = service
+) -> Result<Listener<S>, TransportSetupError> {
+    service
         .listener_builder()
         .create()
-        .map_err(|e| port_error(name, e))?;
-    let fd = listener_fd(&listener);
-    Ok((listener, fd))
+        .map_err(|e| port_error(name, e))
+}
+
+impl<S: Service, F: Service> Services<S, F> {
+    /// The ring of a side that notifies `stock` and/or `futex`.
+    fn ring(
+        stock: Option<(&EventService<S>, &str)>,
+        futex: Option<(&EventService<F>, &str)>,
+    ) -> Result<Ring<S, F>, TransportSetupError> {
+        Ok(Ring {
+            stock: stock.map(|(s, name)| notifier(s, name)).transpose()?,
+            futex: futex.map(|(s, name)| notifier(s, name)).transpose()?,
+        })
+    }
+}
+
+impl Services<ipc::Service, Futex> {
+    /// The bell of a side that waits on `stock` and/or `futex`.
+    fn bell(
+        stock: Option<(EventService<ipc::Service>, &str)>,
+        futex: Option<(&EventService<Futex>, &str)>,
+    ) -> Result<Bell, TransportSetupError> {
+        let stock = match stock {
+            Some((service, name)) => {
+                let listener = listener(&service, name)?;
+                Some(StockBell {
+                    fd: listener_fd(&listener),
+                    listener,
+                    service,
+                })
+            }
+            None => None,
+        };
+        Ok(Bell {
+            stock,
+            futex: futex.map(|(s, name)| listener(s, name)).transpose()?,
+            on_stock: std::cell::Cell::new(false),
+        })
+    }
 }
 
 /// Why a sample could not be published.
@@ -397,25 +441,27 @@ pub enum WireError {
 
 /// Writes `sample` into a loaned shared-memory sample, sends it and wakes the peer.
 #[inline]
-fn publish<S: Service, T: std::fmt::Debug + ZeroCopySend>(
+fn publish<S: Service, F: Service, T: std::fmt::Debug + ZeroCopySend>(
     publisher: &Publisher<S, T, ()>,
-    notifier: &Notifier<S>,
+    ring: &Ring<S, F>,
     sample: T,
 ) -> Result<(), WireError> {
     let loan = publisher.loan_uninit().map_err(WireError::Loan)?;
     loan.write_payload(sample).send().map_err(WireError::Send)?;
-    let _ = notifier.notify();
+    ring.ring();
     Ok(())
 }
 
 /// The plant's ports.
 pub struct PlantEndpoint {
     node: Node<ipc::Service>,
+    futex_node: Node<Futex>,
     state_publisher: Publisher<ipc::Service, StateSample, ()>,
-    state_notifier: Notifier<ipc::Service>,
+    /// Both: stock peers and armhil's own.
+    state_ring: Ring<ipc::Service, Futex>,
     torque_subscriber: Subscriber<ipc::Service, TorqueSample, ()>,
-    torque_listener: Listener<ipc::Service>,
-    torque_listener_fd: i32,
+    /// Both: the stock listener while a stock peer's notifier is attached.
+    torque_bell: Bell,
     prefix: String,
     /// Torques must carry this in `flags` (0: any).
     run_token: u32,
@@ -471,15 +517,20 @@ impl PlantEndpoint {
         let second = TransportSetupError::SecondPlant {
             prefix: prefix.to_string(),
         };
-        let (torque_listener, torque_listener_fd) =
-            listener(&sv.torque_ready, &sv.names.torque_ready)?;
+        let (state_ready, torque_ready) = (&sv.names.state_ready, &sv.names.torque_ready);
         Ok(PlantEndpoint {
             state_publisher: publisher(&sv.state, &sv.names.state, second)?,
-            state_notifier: notifier(&sv.state_ready, &sv.names.state_ready)?,
+            state_ring: Services::ring(
+                Some((&sv.state_ready, state_ready)),
+                Some((&sv.state_ready_futex, state_ready)),
+            )?,
             torque_subscriber: subscriber(&sv.torque, &sv.names.torque)?,
-            torque_listener,
-            torque_listener_fd,
+            torque_bell: Services::bell(
+                Some((sv.torque_ready, torque_ready)),
+                Some((&sv.torque_ready_futex, torque_ready)),
+            )?,
             node: sv.node,
+            futex_node: sv.futex_node,
             prefix: prefix.to_string(),
             run_token,
             joints: joints as u32,
@@ -516,7 +567,7 @@ impl PlantEndpoint {
     #[inline]
     pub fn publish_state(&self, mut sample: StateSample) -> Result<u64, WireError> {
         sample.publish_time_ns = monotonic_ns();
-        publish(&self.state_publisher, &self.state_notifier, sample)?;
+        publish(&self.state_publisher, &self.state_ring, sample)?;
         Ok(sample.publish_time_ns)
     }
 
@@ -526,28 +577,22 @@ impl PlantEndpoint {
     pub fn wait_torque(&self, seq: u64, deadline_ns: u64, busy_poll: bool) -> TorqueWait {
         let mut result = TorqueWait::default();
         let subscriber = &self.torque_subscriber;
-        let (_, peer_dead) = wait_until(
-            &self.torque_listener,
-            self.torque_listener_fd,
-            deadline_ns,
-            busy_poll,
-            || {
-                while let Ok(Some(sample)) = subscriber.receive() {
-                    let t = *sample;
-                    if t.seq == wire::HANDSHAKE_SEQ && seq != wire::HANDSHAKE_SEQ {
-                        continue; // a late answer to a handshake
-                    }
-                    if self.foreign(&t) || t.seq > seq {
-                        result.invalid += 1;
-                    } else if t.seq < seq {
-                        result.stale += 1;
-                    } else {
-                        result.sample = Some((t, monotonic_ns()));
-                    }
+        let (_, peer_dead) = wait_until(&self.torque_bell, deadline_ns, busy_poll, || {
+            while let Ok(Some(sample)) = subscriber.receive() {
+                let t = *sample;
+                if t.seq == wire::HANDSHAKE_SEQ && seq != wire::HANDSHAKE_SEQ {
+                    continue; // a late answer to a handshake
                 }
-                result.sample.is_some()
-            },
-        );
+                if self.foreign(&t) || t.seq > seq {
+                    result.invalid += 1;
+                } else if t.seq < seq {
+                    result.stale += 1;
+                } else {
+                    result.sample = Some((t, monotonic_ns()));
+                }
+            }
+            result.sample.is_some()
+        });
         result.peer_dead = peer_dead;
         result
     }
@@ -574,17 +619,20 @@ impl PlantEndpoint {
     /// Removes what dead peers left behind (slow: keep off the 1 kHz path).
     pub fn cleanup_dead_nodes(&self) -> u64 {
         self.node.try_cleanup_dead_nodes().cleanups
+            + self.futex_node.try_cleanup_dead_nodes().cleanups
     }
 }
 
 /// A controller's ports.
 pub struct ControllerEndpoint {
     node: Node<ipc::Service>,
+    futex_node: Node<Futex>,
     state_subscriber: Subscriber<ipc::Service, StateSample, ()>,
-    state_listener: Listener<ipc::Service>,
-    state_listener_fd: i32,
+    /// One of the two, as chosen at `open`.
+    state_bell: Bell,
     torque_publisher: Publisher<ipc::Service, TorqueSample, ()>,
-    torque_notifier: Notifier<ipc::Service>,
+    /// One of the two, as chosen at `open`.
+    torque_ring: Ring<ipc::Service, Futex>,
     prefix: String,
     /// Whether any state (a handshake included) has arrived from a plant.
     plant_seen: std::cell::Cell<bool>,
@@ -608,18 +656,37 @@ impl ControllerEndpoint {
         run_token: u32,
         joints: Option<usize>,
     ) -> Result<Self, TransportSetupError> {
+        Self::open_with(domain, prefix, run_token, joints, Wakeup::Futex)
+    }
+
+    /// [`ControllerEndpoint::open`] with the wake-up services of `wakeup` (stock: as a raw
+    /// iceoryx2 peer wakes and is woken).
+    pub fn open_with(
+        domain: &str,
+        prefix: &str,
+        run_token: u32,
+        joints: Option<usize>,
+        wakeup: Wakeup,
+    ) -> Result<Self, TransportSetupError> {
         let sv = Services::open(domain, prefix, &wire::controller_node_name(prefix))?;
         let second = TransportSetupError::SecondController {
             prefix: prefix.to_string(),
         };
-        let (state_listener, state_listener_fd) = listener(&sv.state_ready, &sv.names.state_ready)?;
+        let (state_ready, torque_ready) = (&sv.names.state_ready, &sv.names.torque_ready);
+        let stock = wakeup == Wakeup::Stock;
         Ok(ControllerEndpoint {
             torque_publisher: publisher(&sv.torque, &sv.names.torque, second)?,
-            torque_notifier: notifier(&sv.torque_ready, &sv.names.torque_ready)?,
+            torque_ring: Services::ring(
+                stock.then_some((&sv.torque_ready, torque_ready)),
+                (!stock).then_some((&sv.torque_ready_futex, torque_ready)),
+            )?,
             state_subscriber: subscriber(&sv.state, &sv.names.state)?,
-            state_listener,
-            state_listener_fd,
+            state_bell: Services::bell(
+                stock.then_some((sv.state_ready, state_ready)),
+                (!stock).then_some((&sv.state_ready_futex, state_ready)),
+            )?,
             node: sv.node,
+            futex_node: sv.futex_node,
             prefix: prefix.to_string(),
             plant_seen: std::cell::Cell::new(false),
             run_token,
@@ -654,36 +721,30 @@ impl ControllerEndpoint {
         let mut result = StateWait::default();
         let mut handshake: Option<(u64, usize)> = None;
         let subscriber = &self.state_subscriber;
-        let (_, peer_dead) = wait_until(
-            &self.state_listener,
-            self.state_listener_fd,
-            deadline_ns,
-            busy_poll,
-            || {
-                while let Ok(Some(sample)) = subscriber.receive() {
-                    let s = *sample;
-                    self.plant_seen.set(true);
-                    if s.flags & wire::plant_flags::HANDSHAKE != 0 {
-                        if self.joints.is_some_and(|n| n != s.joints as usize) {
-                            self.mismatched_plant_joints.set(Some(s.joints));
-                        }
-                        handshake = Some((s.seq, self.joints.unwrap_or(s.joint_count())));
-                    } else if after.is_none_or(|a| s.seq > a)
-                        && result.sample.is_none_or(|(n, _)| s.seq > n.seq)
-                    {
-                        result.stale += u64::from(result.sample.is_some());
-                        result.sample = Some((s, monotonic_ns()));
-                    } else {
-                        result.stale += 1;
+        let (_, peer_dead) = wait_until(&self.state_bell, deadline_ns, busy_poll, || {
+            while let Ok(Some(sample)) = subscriber.receive() {
+                let s = *sample;
+                self.plant_seen.set(true);
+                if s.flags & wire::plant_flags::HANDSHAKE != 0 {
+                    if self.joints.is_some_and(|n| n != s.joints as usize) {
+                        self.mismatched_plant_joints.set(Some(s.joints));
                     }
+                    handshake = Some((s.seq, self.joints.unwrap_or(s.joint_count())));
+                } else if after.is_none_or(|a| s.seq > a)
+                    && result.sample.is_none_or(|(n, _)| s.seq > n.seq)
+                {
+                    result.stale += u64::from(result.sample.is_some());
+                    result.sample = Some((s, monotonic_ns()));
+                } else {
+                    result.stale += 1;
                 }
-                if let Some((seq, joints)) = handshake.take() {
-                    let zero = [0.0; wire::MAX_JOINTS];
-                    let _ = self.publish_torque(TorqueSample::answer(seq, &zero[..joints], 0));
-                }
-                result.sample.is_some() || self.mismatched_plant_joints.get().is_some()
-            },
-        );
+            }
+            if let Some((seq, joints)) = handshake.take() {
+                let zero = [0.0; wire::MAX_JOINTS];
+                let _ = self.publish_torque(TorqueSample::answer(seq, &zero[..joints], 0));
+            }
+            result.sample.is_some() || self.mismatched_plant_joints.get().is_some()
+        });
         result.peer_dead = peer_dead;
         result
     }
@@ -693,11 +754,12 @@ impl ControllerEndpoint {
     pub fn publish_torque(&self, mut sample: TorqueSample) -> Result<(), WireError> {
         sample.publish_time_ns = monotonic_ns();
         sample.flags = self.run_token;
-        publish(&self.torque_publisher, &self.torque_notifier, sample)
+        publish(&self.torque_publisher, &self.torque_ring, sample)
     }
 
     /// Removes what dead peers left behind.
     pub fn cleanup_dead_nodes(&self) -> u64 {
         self.node.try_cleanup_dead_nodes().cleanups
+            + self.futex_node.try_cleanup_dead_nodes().cleanups
     }
 }

@@ -7,63 +7,63 @@
 //! local peer's. Each direction has a node of its own, so that each lives on the thread that
 //! uses it (iceoryx2's ipc ports stay on one thread).
 
-use iceoryx2::port::listener::Listener;
-use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 
-use super::{listener, notifier, publisher, subscriber, Services, TransportSetupError, WireError};
-use crate::wire::{StateSample, TorqueSample, EVENT_PEER_DEAD};
+use super::wakeup::{Bell, Ring};
+use super::{
+    publisher, subscriber, Futex, FutexThreadsafe, Services, TransportSetupError, WireError,
+};
+use crate::wire::{StateSample, TorqueSample};
 
-/// Samples from the local peer: a subscriber and the listener its wake-ups arrive on.
+/// Samples from the local peer: a subscriber and the bell its wake-ups arrive on.
 pub struct Inbound<T: std::fmt::Debug + ZeroCopySend + 'static> {
-    _node: Node<ipc::Service>,
+    _nodes: (Node<ipc::Service>, Node<Futex>),
     subscriber: Subscriber<ipc::Service, T, ()>,
-    listener: Listener<ipc::Service>,
-    listener_fd: i32,
+    bell: Bell,
 }
 
 /// Samples to the local peer: a publisher and the notifier that wakes the peer. Thread-safe
 /// (`ipc_threadsafe`: its own state behind a mutex of this process's, never shared with the
 /// peer), so that Zenoh's receive thread publishes a sample the moment it arrives.
 pub struct Outbound<T: std::fmt::Debug + ZeroCopySend + 'static> {
-    _node: Node<ipc_threadsafe::Service>,
+    _nodes: (Node<ipc_threadsafe::Service>, Node<FutexThreadsafe>),
     publisher: Publisher<ipc_threadsafe::Service, T, ()>,
-    notifier: Notifier<ipc_threadsafe::Service>,
+    ring: Ring<ipc_threadsafe::Service, FutexThreadsafe>,
 }
 
-/// The plant's states, on the plant's host.
+/// The plant's states, on the plant's host (woken as armhil's controllers are: futex).
 pub fn inbound_states(
     domain: &str,
     prefix: &str,
     node_name: &str,
 ) -> Result<Inbound<StateSample>, TransportSetupError> {
-    let sv = Services::<ipc::Service>::open(domain, prefix, node_name)?;
-    let subscriber = subscriber(&sv.state, &sv.names.state)?;
-    let (listener, listener_fd) = listener(&sv.state_ready, &sv.names.state_ready)?;
+    let sv = Services::<ipc::Service, Futex>::open(domain, prefix, node_name)?;
+    let name = &sv.names.state_ready;
     Ok(Inbound {
-        _node: sv.node,
-        subscriber,
-        listener,
-        listener_fd,
+        subscriber: subscriber(&sv.state, &sv.names.state)?,
+        bell: Services::bell(None, Some((&sv.state_ready_futex, name)))?,
+        _nodes: (sv.node, sv.futex_node),
     })
 }
 
-/// The controller's torques, on the controller's host.
+/// The controller's torques, on the controller's host (woken as the plant is: futex, or stock
+/// while a raw iceoryx2 controller's notifier is attached).
 pub fn inbound_torques(
     domain: &str,
     prefix: &str,
     node_name: &str,
 ) -> Result<Inbound<TorqueSample>, TransportSetupError> {
-    let sv = Services::<ipc::Service>::open(domain, prefix, node_name)?;
-    let subscriber = subscriber(&sv.torque, &sv.names.torque)?;
-    let (listener, listener_fd) = listener(&sv.torque_ready, &sv.names.torque_ready)?;
+    let sv = Services::<ipc::Service, Futex>::open(domain, prefix, node_name)?;
+    let name = &sv.names.torque_ready;
     Ok(Inbound {
-        _node: sv.node,
-        subscriber,
-        listener,
-        listener_fd,
+        subscriber: subscriber(&sv.torque, &sv.names.torque)?,
+        bell: Services::bell(
+            Some((sv.torque_ready, name)),
+            Some((&sv.torque_ready_futex, name)),
+        )?,
+        _nodes: (sv.node, sv.futex_node),
     })
 }
 
@@ -74,14 +74,14 @@ pub fn outbound_torques(
     prefix: &str,
     node_name: &str,
 ) -> Result<Outbound<TorqueSample>, TransportSetupError> {
-    let sv = Services::<ipc_threadsafe::Service>::open(domain, prefix, node_name)?;
+    let sv = Services::<ipc_threadsafe::Service, FutexThreadsafe>::open(domain, prefix, node_name)?;
     let taken = TransportSetupError::SecondController {
         prefix: prefix.to_string(),
     };
     Ok(Outbound {
         publisher: publisher(&sv.torque, &sv.names.torque, taken)?,
-        notifier: notifier(&sv.torque_ready, &sv.names.torque_ready)?,
-        _node: sv.node,
+        ring: Services::ring(None, Some((&sv.torque_ready_futex, &sv.names.torque_ready)))?,
+        _nodes: (sv.node, sv.futex_node),
     })
 }
 
@@ -92,14 +92,18 @@ pub fn outbound_states(
     prefix: &str,
     node_name: &str,
 ) -> Result<Outbound<StateSample>, TransportSetupError> {
-    let sv = Services::<ipc_threadsafe::Service>::open(domain, prefix, node_name)?;
+    let sv = Services::<ipc_threadsafe::Service, FutexThreadsafe>::open(domain, prefix, node_name)?;
     let taken = TransportSetupError::SecondPlant {
         prefix: prefix.to_string(),
     };
+    let name = &sv.names.state_ready;
     Ok(Outbound {
         publisher: publisher(&sv.state, &sv.names.state, taken)?,
-        notifier: notifier(&sv.state_ready, &sv.names.state_ready)?,
-        _node: sv.node,
+        ring: Services::ring(
+            Some((&sv.state_ready, name)),
+            Some((&sv.state_ready_futex, name)),
+        )?,
+        _nodes: (sv.node, sv.futex_node),
     })
 }
 
@@ -108,23 +112,7 @@ impl<T: std::fmt::Debug + ZeroCopySend + Copy + 'static> Inbound<T> {
     /// signal); returns whether a peer-dead event arrived. Samples are then taken with
     /// [`Inbound::receive`].
     pub fn wait(&self, timeout_ns: u64) -> bool {
-        let timeout = libc::timespec {
-            tv_sec: (timeout_ns / 1_000_000_000) as libc::time_t,
-            tv_nsec: (timeout_ns % 1_000_000_000) as libc::c_long,
-        };
-        let mut poll = libc::pollfd {
-            fd: self.listener_fd,
-            events: libc::POLLIN,
-            revents: 0,
-        };
-        let mut peer_dead = false;
-        // SAFETY: one valid pollfd and timespec; no signal mask change.
-        if unsafe { libc::ppoll(&mut poll, 1, &timeout, std::ptr::null()) } > 0 {
-            let _ = self.listener.try_wait(|activation| {
-                peer_dead |= activation.id.as_value() == EVENT_PEER_DEAD;
-            });
-        }
-        peer_dead
+        self.bell.wait(timeout_ns)
     }
 
     /// The oldest sample not taken yet.
@@ -141,7 +129,7 @@ impl<T: std::fmt::Debug + ZeroCopySend + 'static> Outbound<T> {
     /// Publishes `sample` unchanged (zero copy into the loaned sample) and wakes the peer.
     #[inline]
     pub fn publish(&self, sample: T) -> Result<(), WireError> {
-        super::publish(&self.publisher, &self.notifier, sample)
+        super::publish(&self.publisher, &self.ring, sample)
     }
 }
 

@@ -1,0 +1,64 @@
+//! armhil's own iceoryx2 service types: iceoryx2's `ipc` setup with one change, the event
+//! trigger ([`FutexEvent`](super::futex_event::FutexEvent) instead of a Unix datagram
+//! socket). Only the wake-up services (`state_ready`, `torque_ready`) use them, in a
+//! domain of their own (see [`super::wakeup`]): samples stay on the stock `ipc` services that
+//! every peer shares.
+
+use core::fmt::Debug;
+
+use iceoryx2_bb_elementary_traits::testing::abandonable::Abandonable;
+use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
+use iceoryx2_cal::shm_allocator::bump_allocator::BumpAllocator;
+use iceoryx2_cal::shm_allocator::pool_allocator::PoolAllocator;
+use iceoryx2_cal::{
+    arc_sync_policy, bag, dynamic_storage, hash, monitoring, reactor, resizable_shared_memory,
+    serialize, shared_memory, static_storage, zero_copy_connection,
+};
+
+/// One service type: `ipc`'s building blocks, the futex event, and the given
+/// thread-safety policy of the ports.
+macro_rules! futex_service {
+    ($(#[$doc:meta])* $name:ident, $module:ident :: $policy:ident) => {
+        $(#[$doc])*
+        #[derive(Debug, Clone)]
+        pub struct $name {}
+
+        impl iceoryx2::service::Service for $name {
+            type StaticStorage = static_storage::recommended::Ipc;
+            type ConfigSerializer = serialize::recommended::Recommended;
+            type PersistentDynamicStorage<T: Debug + Send + Sync + ZeroCopySend + 'static> =
+                dynamic_storage::recommended::PersistentIpc<T>;
+            type Bag = bag::recommended::Recommended;
+            type DynamicStorage<T: Debug + Send + Sync + ZeroCopySend + 'static> =
+                dynamic_storage::recommended::Ipc<T>;
+            type ServiceNameHasher = hash::recommended::Recommended;
+            type SharedMemory = shared_memory::recommended::Ipc<PoolAllocator>;
+            type ResizableSharedMemory = resizable_shared_memory::recommended::Ipc<PoolAllocator>;
+            type Connection = zero_copy_connection::recommended::Ipc;
+            type Event = super::futex_event::FutexEvent;
+            type Monitoring = monitoring::recommended::Ipc;
+            type Reactor = reactor::recommended::Ipc;
+            type ArcThreadSafetyPolicy<T: Send + Debug + Abandonable> =
+                arc_sync_policy::$module::$policy<T>;
+            type BlackboardMgmt<KeyType: Send + Sync + Debug + ZeroCopySend + 'static> =
+                dynamic_storage::recommended::Ipc<KeyType>;
+            type BlackboardPayload = shared_memory::recommended::Ipc<BumpAllocator>;
+            type UniqueId = iceoryx2::unique_id_generator::unique_system_id::UniqueSystemId;
+        }
+
+        impl iceoryx2::service::internal::ServiceInternal<$name> for $name {}
+    };
+}
+
+futex_service!(
+    /// Futex wake-ups, ports used on one thread (the plant, the controllers).
+    Futex,
+    single_threaded::SingleThreaded
+);
+
+futex_service!(
+    /// Futex wake-ups, ports shared between threads behind a mutex of this process's
+    /// (the bridge's Zenoh callbacks).
+    FutexThreadsafe,
+    mutex_protected::MutexProtected
+);
