@@ -28,11 +28,51 @@ fn a_stock_wakeup_controller_in_lockstep_is_the_offline_run() {
     lockstep_pair("stock", "stock");
 }
 
+/// A process that holds a notifier on the stock `torque_ready` and never notifies (a raw
+/// peer that opened the service, nothing more) does not make the plant wait on the stock
+/// listener while an armhil controller wakes it through the futex: the lockstep run is the
+/// offline one. (Were the plant deaf to the futex, each tick would wait out the 200 ms
+/// lockstep check: 2001 ticks, far beyond the test's limit.)
+#[test]
+fn a_stray_stock_notifier_does_not_deafen_the_plant() {
+    use iceoryx2::prelude::*;
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("stray");
+    {
+        let config = armhil::transport::domain_config(&iso.domain).unwrap();
+        let node = NodeBuilder::new()
+            .config(&config)
+            .create::<ipc::Service>()
+            .unwrap();
+        let name = armhil::wire::ServiceNames::new(&iso.prefix).torque_ready;
+        let service = node
+            .service_builder(&ServiceName::new(&name).unwrap())
+            .event()
+            .max_notifiers(4)
+            .max_listeners(4)
+            .max_nodes(8)
+            .event_id_max_value(2)
+            .notifier_dead_event(EventId::new(2))
+            .disable_notifier_created_event()
+            .disable_notifier_dropped_event()
+            .open_or_create()
+            .unwrap();
+        let _stray = service.notifier_builder().create().unwrap();
+        run_lockstep_pair(&iso, "futex");
+    }
+    iso.assert_clean();
+}
+
 /// The default scenario in lockstep, armhil-controller with the given wake-ups: the recording
 /// is `armhil sim`'s, bit for bit.
 fn lockstep_pair(tag: &str, wakeup: &str) {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let iso = Isolation::new(tag);
+    run_lockstep_pair(&iso, wakeup);
+    iso.assert_clean();
+}
+
+fn run_lockstep_pair(iso: &Isolation, wakeup: &str) {
     let plant = iso.plant(&["--mode", "lockstep"]);
     let controller = iso.controller(&["--mode", "lockstep", "--wakeup", wakeup]);
     let c = finish(controller, LIMIT);
@@ -48,7 +88,6 @@ fn lockstep_pair(tag: &str, wakeup: &str) {
     let report = iso.report();
     assert_eq!(report["missed"], 0);
     assert_eq!(report["mode"], "lockstep");
-    iso.assert_clean();
 }
 
 /// `configs/scenarios/<file>`.

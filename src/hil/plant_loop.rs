@@ -435,9 +435,11 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
     }
 
     /// Lockstep: waits for torque k however long it takes, while the controller lives. After
-    /// 200 ms of silence it checks the controller's node: gone, the run ends; alive but its
-    /// answers carried another seq, the run ends too (waiting would deadlock: the controller
-    /// waits for the next state); otherwise state k is offered again.
+    /// 200 ms of silence it clears what dead peers left (a dead peer's notifier can make the
+    /// plant wait on the wrong wake-up: docs/wire.md "Wake-ups") and checks the controller's
+    /// node: gone, the run ends; alive but its answers carried another seq, the run ends too
+    /// (waiting would deadlock: the controller waits for the next state); otherwise state k is
+    /// offered again.
     fn wait_lockstep(&mut self, k: u64, flags: u32) -> Result<TorqueWait, HilError> {
         let mut total = TorqueWait::default();
         loop {
@@ -455,9 +457,9 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
             }
             let t = self.clock.time(k);
             let controller = wire::controller_node_name(&self.options.prefix);
+            self.endpoint.cleanup_dead_nodes();
             if transport::peer_state(&self.options.domain, &controller) != PeerState::Alive {
                 self.counters.controller_deaths_seen += 1;
-                self.endpoint.cleanup_dead_nodes();
                 crate::note!("armhil-plant: controller on prefix {:?} is gone; stopping the lockstep run at t = {t} s", self.options.prefix);
                 self.counters.stop(StopReason::LockstepControllerGone);
                 return Ok(total);

@@ -24,7 +24,7 @@ pub use relay::{
 };
 pub use service_types::{Futex, FutexThreadsafe};
 pub use wakeup::{futex_domain_config, Wakeup};
-use wakeup::{Bell, Ring, StockBell};
+use wakeup::{Bell, FutexBell, Ring, StockBell};
 
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
@@ -407,7 +407,7 @@ impl Services<ipc::Service, Futex> {
     /// The bell of a side that waits on `stock` and/or `futex`.
     fn bell(
         stock: Option<(EventService<ipc::Service>, &str)>,
-        futex: Option<(&EventService<Futex>, &str)>,
+        futex: Option<(EventService<Futex>, &str)>,
     ) -> Result<Bell, TransportSetupError> {
         let stock = match stock {
             Some((service, name)) => {
@@ -420,9 +420,16 @@ impl Services<ipc::Service, Futex> {
             }
             None => None,
         };
+        let futex = match futex {
+            Some((service, name)) => Some(FutexBell {
+                listener: listener(&service, name)?,
+                service,
+            }),
+            None => None,
+        };
         Ok(Bell {
             stock,
-            futex: futex.map(|(s, name)| listener(s, name)).transpose()?,
+            futex,
             on_stock: std::cell::Cell::new(false),
         })
     }
@@ -527,7 +534,7 @@ impl PlantEndpoint {
             torque_subscriber: subscriber(&sv.torque, &sv.names.torque)?,
             torque_bell: Services::bell(
                 Some((sv.torque_ready, torque_ready)),
-                Some((&sv.torque_ready_futex, torque_ready)),
+                Some((sv.torque_ready_futex, torque_ready)),
             )?,
             node: sv.node,
             futex_node: sv.futex_node,
@@ -683,7 +690,7 @@ impl ControllerEndpoint {
             state_subscriber: subscriber(&sv.state, &sv.names.state)?,
             state_bell: Services::bell(
                 stock.then_some((sv.state_ready, state_ready)),
-                (!stock).then_some((&sv.state_ready_futex, state_ready)),
+                (!stock).then_some((sv.state_ready_futex, state_ready)),
             )?,
             node: sv.node,
             futex_node: sv.futex_node,

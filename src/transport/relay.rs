@@ -43,7 +43,7 @@ pub fn inbound_states(
     let name = &sv.names.state_ready;
     Ok(Inbound {
         subscriber: subscriber(&sv.state, &sv.names.state)?,
-        bell: Services::bell(None, Some((&sv.state_ready_futex, name)))?,
+        bell: Services::bell(None, Some((sv.state_ready_futex, name)))?,
         _nodes: (sv.node, sv.futex_node),
     })
 }
@@ -61,7 +61,7 @@ pub fn inbound_torques(
         subscriber: subscriber(&sv.torque, &sv.names.torque)?,
         bell: Services::bell(
             Some((sv.torque_ready, name)),
-            Some((&sv.torque_ready_futex, name)),
+            Some((sv.torque_ready_futex, name)),
         )?,
         _nodes: (sv.node, sv.futex_node),
     })

@@ -11,7 +11,7 @@
 //! building blocks of the cleaning node's service type, so nodes of both types must never meet
 //! in one domain. The plant serves both kinds of peer: it notifies both `state_ready`
 //! services (a service without listeners costs no syscall) and waits on the futex
-//! `torque_ready` unless a stock notifier is attached to the stock one.
+//! `torque_ready` unless only stock notifiers are attached.
 
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
@@ -65,10 +65,16 @@ pub(super) struct StockBell {
     pub(super) service: EventService<ipc::Service>,
 }
 
+/// A futex listener and its service (for the notifier count).
+pub(super) struct FutexBell {
+    pub(super) listener: Listener<Futex>,
+    pub(super) service: EventService<Futex>,
+}
+
 /// The waiting side of a wake-up: the futex listener, the stock one, or both (then the stock
-/// one is waited on while a stock notifier is attached to its service).
+/// one is waited on while only stock notifiers are attached).
 pub(super) struct Bell {
-    pub(super) futex: Option<Listener<Futex>>,
+    pub(super) futex: Option<FutexBell>,
     pub(super) stock: Option<StockBell>,
     /// Whether the last wait was on the stock listener.
     pub(super) on_stock: std::cell::Cell<bool>,
@@ -80,13 +86,19 @@ fn dead(activation: iceoryx2_cal::event::event_state::EventActivation) -> bool {
 }
 
 impl Bell {
-    /// Which listener to wait on now: the stock one if there is no futex listener or a stock
-    /// peer's notifier is attached (a cheap read of the service's shared counters).
+    /// Which listener to wait on now: the stock one if there is no futex listener, or if stock
+    /// notifiers are attached and no futex one is (a cheap read of the services' shared
+    /// counters). An armhil peer's futex notifier wins over a stray stock one (a raw peer
+    /// that opened the service but does not drive the plant).
     #[inline]
     fn stock_in_use(&self) -> Option<&StockBell> {
         let stock = self.stock.as_ref()?;
-        (self.futex.is_none() || stock.service.dynamic_config().number_of_notifiers() > 0)
-            .then_some(stock)
+        let Some(futex) = &self.futex else {
+            return Some(stock);
+        };
+        let futex_peers = futex.service.dynamic_config().number_of_notifiers();
+        let stock_peers = stock.service.dynamic_config().number_of_notifiers();
+        (futex_peers == 0 && stock_peers > 0).then_some(stock)
     }
 
     /// One wait of at most `timeout_ns` for a wake-up (a signal or a spurious wake-up ends it
@@ -110,7 +122,7 @@ impl Bell {
                 }
                 if let Some(futex) = &self.futex {
                     let timeout = std::time::Duration::from_nanos(timeout_ns);
-                    let _ = futex.timed_wait(|a| peer_dead |= dead(a), timeout);
+                    let _ = futex.listener.timed_wait(|a| peer_dead |= dead(a), timeout);
                 }
             }
         }
