@@ -89,6 +89,15 @@ pub struct RunView<const N: usize> {
     was_faulted: bool,
 }
 
+/// run.mcap's encoding: zstd chunks at level 1, compressed on the recorder's own thread.
+/// zstd's default (level 3, one worker thread per core) cost as much CPU as the plant and
+/// controller together in a lockstep run, for files about 15 % smaller.
+fn mcap_options() -> foxglove::McapWriteOptions {
+    foxglove::McapWriteOptions::new()
+        .compression_level(1)
+        .compression_threads(0)
+}
+
 fn t_ns(t: f64) -> u64 {
     (t * 1e9).round().max(0.0) as u64
 }
@@ -104,7 +113,7 @@ impl<const N: usize> RunView<N> {
         };
         let mcap_context = Context::new();
         let mcap = mcap_context
-            .mcap_writer()
+            .mcap_writer_with_options(mcap_options())
             .create_new_buffered_file(path)
             .map_err(fail)?;
         let frames = ArmFrames::new(setup.model);
@@ -240,32 +249,46 @@ struct TickMessages<'a> {
     urdf: &'a str,
 }
 
-fn json_f64(v: f64) -> serde_json::Value {
-    serde_json::Number::from_f64(v).map_or(serde_json::Value::Null, serde_json::Value::Number)
-}
-
 /// `/armhil/reference`: the desired trajectory at t and `e = q_des - q` (as trajectory.csv).
+/// Serialised from borrowed slices (no JSON tree per tick); fields in alphabetical order.
 fn reference_json<const N: usize>(d: &TrajectorySample<N>, q: &JointVector<N>) -> Vec<u8> {
+    #[derive(serde::Serialize)]
+    struct Reference<'a> {
+        error: &'a [f64],
+        q_des: &'a [f64],
+        qd_des: &'a [f64],
+        qdd_des: &'a [f64],
+    }
     let error = d.q - q;
-    serde_json::to_vec(&serde_json::json!({
-        "q_des": d.q.as_slice(),
-        "qd_des": d.qd.as_slice(),
-        "qdd_des": d.qdd.as_slice(),
-        "error": error.as_slice(),
-    }))
+    serde_json::to_vec(&Reference {
+        error: error.as_slice(),
+        q_des: d.q.as_slice(),
+        qd_des: d.qd.as_slice(),
+        qdd_des: d.qdd.as_slice(),
+    })
     .unwrap_or_default()
 }
 
-/// `/armhil/timing` (NaN becomes null).
+/// `/armhil/timing` (NaN becomes null); fields in alphabetical order.
 fn timing_json(x: &TickTiming) -> Vec<u8> {
-    serde_json::to_vec(&serde_json::json!({
-        "round_trip_us": json_f64(x.round_trip_us),
-        "wake_lateness_us": json_f64(x.wake_lateness_us),
-        "controller_compute_us": json_f64(x.controller_compute_us),
-        "plant_step_us": json_f64(x.plant_step_us),
-        "missed": x.missed,
-        "faulted": x.faulted,
-    }))
+    #[derive(serde::Serialize)]
+    struct Timing {
+        controller_compute_us: Option<f64>,
+        faulted: bool,
+        missed: bool,
+        plant_step_us: Option<f64>,
+        round_trip_us: Option<f64>,
+        wake_lateness_us: Option<f64>,
+    }
+    let finite = |v: f64| v.is_finite().then_some(v);
+    serde_json::to_vec(&Timing {
+        controller_compute_us: finite(x.controller_compute_us),
+        faulted: x.faulted,
+        missed: x.missed,
+        plant_step_us: finite(x.plant_step_us),
+        round_trip_us: finite(x.round_trip_us),
+        wake_lateness_us: finite(x.wake_lateness_us),
+    })
     .unwrap_or_default()
 }
 
@@ -290,5 +313,55 @@ impl TickMessages<'_> {
         if k.is_multiple_of(to.tf_every) {
             c.tf.log_with_meta(&self.tf, at(t));
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn timing_messages_carry_every_field_and_null_for_not_measured() {
+        let timing = TickTiming {
+            round_trip_us: 41.5,
+            wake_lateness_us: f64::NAN,
+            controller_compute_us: 3.25,
+            plant_step_us: f64::INFINITY,
+            missed: true,
+            faulted: false,
+        };
+        let back: serde_json::Value = serde_json::from_slice(&timing_json(&timing)).unwrap();
+        assert_eq!(
+            back,
+            serde_json::json!({
+                "round_trip_us": 41.5,
+                "wake_lateness_us": null,
+                "controller_compute_us": 3.25,
+                "plant_step_us": null,
+                "missed": true,
+                "faulted": false,
+            })
+        );
+    }
+
+    #[test]
+    fn reference_messages_carry_the_desired_state_and_the_error() {
+        let desired = TrajectorySample::<2> {
+            q: JointVector::<2>::new(1.0, -0.5),
+            qd: JointVector::<2>::new(0.25, 0.0),
+            qdd: JointVector::<2>::new(-2.0, f64::NAN),
+        };
+        let q = JointVector::<2>::new(0.75, -0.5);
+        let back: serde_json::Value =
+            serde_json::from_slice(&reference_json(&desired, &q)).unwrap();
+        assert_eq!(
+            back,
+            serde_json::json!({
+                "q_des": [1.0, -0.5],
+                "qd_des": [0.25, 0.0],
+                "qdd_des": [-2.0, null],
+                "error": [0.25, 0.0],
+            })
+        );
     }
 }

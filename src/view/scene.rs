@@ -43,9 +43,12 @@ fn vector(v: &nalgebra::Vector3<f64>) -> Vector3 {
     }
 }
 
+/// The quaternion of a rotation matrix by Shepperd's closed form. The poses here are
+/// products of rotations, orthonormal to rounding, so no projection onto SO(3) is needed
+/// (`Rotation3::from_matrix` iterates to one: it was the recorder's largest cost).
 fn quaternion(r: &nalgebra::Matrix3<f64>) -> Quaternion {
     unit(&UnitQuaternion::from_rotation_matrix(
-        &Rotation3::from_matrix(r),
+        &Rotation3::from_matrix_unchecked(*r),
     ))
 }
 
