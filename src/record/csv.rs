@@ -24,14 +24,17 @@ pub fn column_names(dof: usize, with_reference: bool) -> Vec<String> {
     names
 }
 
-/// Appends one row's fields (shortest round-trip decimals, comma-separated, no newline)
-/// in the order of [`column_names`].
+/// Appends one row's fields (shortest round-trip decimals by Ryū, comma-separated, no
+/// newline) in the order of [`column_names`]. Ryū writes what `{}` does for the same value
+/// (`NaN`, `inf` alike) but integers as `2.0` and large or small magnitudes in exponent form
+/// (`1e-7`); every CSV reader parses both, and it is three times faster than `{}`.
 pub fn format_row<const N: usize>(row: &Row<N>, line: &mut String) {
-    use std::fmt::Write as _;
-    let _ = write!(line, "{}", row.t);
+    let mut digits = ryu::Buffer::new();
+    line.push_str(digits.format(row.t));
     let mut push = |values: &[f64]| {
         for v in values {
-            let _ = write!(line, ",{v}");
+            line.push(',');
+            line.push_str(digits.format(*v));
         }
     };
     push(row.q.as_slice());
