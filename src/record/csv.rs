@@ -98,3 +98,47 @@ pub fn write_trajectory_csv<const N: usize>(
     }
     out.finish()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::TrajectorySample;
+    use crate::dynamics::JointVector;
+
+    #[test]
+    fn every_field_reads_back_to_the_same_bits() {
+        let tricky = [1e-300, -0.0, 2.0, 1547.123456789012, f64::NAN, f64::INFINITY];
+        let v = |k: f64| JointVector::<2>::new(tricky[(k as usize) % 6], 0.1 * k);
+        let row = Row::<2> {
+            t: 0.001,
+            q: v(0.0),
+            qd: v(1.0),
+            tau: v(2.0),
+            desired: Some(TrajectorySample {
+                q: v(3.0),
+                qd: v(4.0),
+                qdd: v(5.0),
+            }),
+        };
+        let mut line = String::new();
+        format_row(&row, &mut line);
+        let fields: Vec<f64> = line.split(',').map(|f| f.parse().unwrap()).collect();
+        let e = row.desired.unwrap().q - row.q;
+        let expected: Vec<f64> = std::iter::once(row.t)
+            .chain(row.q.iter().copied())
+            .chain(row.qd.iter().copied())
+            .chain(row.tau.iter().copied())
+            .chain(row.desired.unwrap().q.iter().copied())
+            .chain(row.desired.unwrap().qd.iter().copied())
+            .chain(row.desired.unwrap().qdd.iter().copied())
+            .chain(e.iter().copied())
+            .collect();
+        assert_eq!(fields.len(), column_names(2, true).len());
+        for (got, want) in fields.iter().zip(&expected) {
+            assert!(
+                got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+                "{got} vs {want} in {line}"
+            );
+        }
+    }
+}
