@@ -28,7 +28,9 @@ pub fn friction_torque_and_slope(p: &FrictionParams, omega: f64) -> (f64, f64) {
     let omega_st = std::f64::consts::SQRT_2 * p.breakaway_velocity;
     let omega_cl = p.breakaway_velocity / 10.0;
     let x = omega / omega_st;
-    let gauss = (-x * x).exp();
+    // exp(-746) and below round to 0: taken directly, since libm's underflow path (errno,
+    // exception flags) cost 4 % of a plant step for joints far beyond the Stribeck zone.
+    let gauss = if x * x < 746.0 { (-x * x).exp() } else { 0.0 };
     let stribeck_gain = SQRT_2E * (p.breakaway_torque - p.coulomb_torque);
     let th = (omega / omega_cl).tanh();
     let torque = stribeck_gain * gauss * x + p.coulomb_torque * th + p.viscous_coefficient * omega;
@@ -73,6 +75,33 @@ mod tests {
             coulomb_torque: 1.6,
             viscous_coefficient: 0.8,
             breakaway_velocity: 0.1,
+        }
+    }
+
+    #[test]
+    fn far_beyond_the_stribeck_zone_the_torque_is_the_unclamped_formula_to_the_bit() {
+        let p = params();
+        let omega_st = std::f64::consts::SQRT_2 * p.breakaway_velocity;
+        // x² from just inside the subnormal range of exp(-x²) to far beyond its underflow.
+        for x2 in [700.0, 745.0, 745.9, 746.0, 746.1, 1e4, 1e8] {
+            for sign in [1.0, -1.0] {
+                let omega = sign * omega_st * f64::sqrt(x2);
+                let x = omega / omega_st;
+                let gauss = (-x * x).exp();
+                let gain = SQRT_2E * (p.breakaway_torque - p.coulomb_torque);
+                let th = (omega / (p.breakaway_velocity / 10.0)).tanh();
+                let torque =
+                    gain * gauss * x + p.coulomb_torque * th + p.viscous_coefficient * omega;
+                let slope = gain * (1.0 - 2.0 * x * x) * gauss / omega_st
+                    + p.coulomb_torque * (1.0 - th * th) / (p.breakaway_velocity / 10.0)
+                    + p.viscous_coefficient;
+                let (t, s) = friction_torque_and_slope(&p, omega);
+                assert_eq!(
+                    (t.to_bits(), s.to_bits()),
+                    (torque.to_bits(), slope.to_bits()),
+                    "x² = {x2}"
+                );
+            }
         }
     }
 

@@ -107,7 +107,14 @@ mod tests {
 
     #[test]
     fn every_field_reads_back_to_the_same_bits() {
-        let tricky = [1e-300, -0.0, 2.0, 1547.123456789012, f64::NAN, f64::INFINITY];
+        let tricky = [
+            1e-300,
+            -0.0,
+            2.0,
+            1547.123456789012,
+            f64::NAN,
+            f64::INFINITY,
+        ];
         let v = |k: f64| JointVector::<2>::new(tricky[(k as usize) % 6], 0.1 * k);
         let row = Row::<2> {
             t: 0.001,
