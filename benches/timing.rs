@@ -29,7 +29,7 @@ use std::time::{Duration, Instant};
 mod domain;
 
 use armhil::timing::{self, monotonic_ns, LatencyHistogram, RtOptions, TickWait};
-use armhil::transport::{ControllerEndpoint, PlantEndpoint, Wakeup};
+use armhil::transport::{futex, ControllerEndpoint, PlantEndpoint, Wakeup};
 use armhil::wire::{plant_flags, StateSample, TorqueSample};
 
 /// The socket and pipe rows move the wire's own sizes (296 and 168 bytes).
@@ -290,20 +290,6 @@ impl FutexFloor {
     }
 }
 
-/// `futex(2)` on a word shared between processes.
-fn futex(word: &std::sync::atomic::AtomicU32, op: libc::c_int, value: u32) {
-    // SAFETY: a live, aligned word; no timeout.
-    unsafe {
-        libc::syscall(
-            libc::SYS_futex,
-            word.as_ptr(),
-            op,
-            value,
-            std::ptr::null::<libc::timespec>(),
-        )
-    };
-}
-
 /// Sleeps until `word` leaves `seen`, returns its value.
 fn futex_wait_change(word: &std::sync::atomic::AtomicU32, seen: u32) -> u32 {
     loop {
@@ -311,7 +297,7 @@ fn futex_wait_change(word: &std::sync::atomic::AtomicU32, seen: u32) -> u32 {
         if v != seen {
             return v;
         }
-        futex(word, libc::FUTEX_WAIT, seen);
+        futex(word, libc::FUTEX_WAIT, seen, None);
     }
 }
 
@@ -320,13 +306,13 @@ impl Side for FutexFloor {
         let (ping, pong) = self.words();
         let before = pong.load(Ordering::Acquire);
         ping.store(seq as u32, Ordering::Release);
-        futex(ping, libc::FUTEX_WAKE, 1);
+        futex(ping, libc::FUTEX_WAKE, 1, None);
         futex_wait_change(pong, before);
     }
     fn stop(&mut self) {
         let ping = self.words().0;
         ping.store(u32::MAX, Ordering::Release);
-        futex(ping, libc::FUTEX_WAKE, 1);
+        futex(ping, libc::FUTEX_WAKE, 1, None);
     }
     fn pong(&mut self) -> bool {
         let (ping, pong) = self.words();
@@ -335,7 +321,7 @@ impl Side for FutexFloor {
             return false;
         }
         pong.store(v, Ordering::Release);
-        futex(pong, libc::FUTEX_WAKE, 1);
+        futex(pong, libc::FUTEX_WAKE, 1, None);
         true
     }
 }

@@ -54,8 +54,14 @@ type Storage = posix_shared_memory::Storage<State<RelocatableCountingBitSet, Fut
 pub type FutexEvent =
     EventImpl<RelocatableCountingBitSet, FutexWord, Storage, FutexWake, FutexWait>;
 
-/// `futex(2)` on a word shared between processes (no `FUTEX_PRIVATE_FLAG`).
-fn futex(word: &AtomicU32, op: libc::c_int, value: u32, timeout: Option<&libc::timespec>) -> i64 {
+/// `futex(2)` on a word shared between processes (no `FUTEX_PRIVATE_FLAG`), with an optional
+/// relative timeout; the kernel's return value (the timing harness's futex floor calls it too).
+pub fn futex(
+    word: &AtomicU32,
+    op: libc::c_int,
+    value: u32,
+    timeout: Option<&libc::timespec>,
+) -> i64 {
     let timeout = timeout.map_or(std::ptr::null(), |t| t as *const libc::timespec);
     // SAFETY: the word is a live, aligned u32; the kernel only reads it (and the timespec).
     unsafe {

@@ -17,6 +17,7 @@ pub use domain::{
     domain_config, domain_from_env, domain_owner_if_not_us, restrict_domain_files, DEFAULT_DOMAIN,
     DOMAIN_ENV,
 };
+pub use futex_event::futex;
 pub use liveness::{cleanup_dead_nodes, peer_state, prefix_holders, PeerState};
 pub use relay::{
     hold_presence, inbound_states, inbound_torques, outbound_states, outbound_torques, Inbound,
