@@ -442,3 +442,58 @@ fn equal_pd_gains_diverge_on_the_wrist_and_computed_torque_holds() {
         "computed torque let the arm move: {ct:?}"
     );
 }
+
+/// A continuous-time torque input that remembers when it was evaluated.
+struct CountingInput(Vec<f64>);
+
+impl armhil::plant::TorqueInput<6> for CountingInput {
+    fn torque(&mut self, t: f64, q: &JointVector<6>, _qd: &JointVector<6>) -> JointVector<6> {
+        self.0.push(t);
+        q.map(|x| -x) + JointVector::<6>::repeat(0.5)
+    }
+}
+
+#[test]
+fn a_continuous_input_is_evaluated_once_per_integrator_stage() {
+    let h = 1e-3;
+    for (integrator, substeps, stage_offsets) in [
+        (Integrator::SemiImplicitEuler, 1, vec![0.0]),
+        (
+            Integrator::SemiImplicitEuler,
+            3,
+            vec![0.0, 1.0 / 3.0, 2.0 / 3.0],
+        ),
+        (Integrator::Rk4, 1, vec![0.0, 0.5, 0.5, 1.0]),
+        (
+            Integrator::Rk4,
+            2,
+            vec![0.0, 0.25, 0.25, 0.5, 0.5, 0.75, 0.75, 1.0],
+        ),
+    ] {
+        let mut plant = plant_with(PlantOptions {
+            integrator,
+            substeps,
+            ..PlantOptions::ideal()
+        });
+        let mut input = CountingInput(Vec::new());
+        plant.step_with(&mut input);
+        let q1 = plant.state().q;
+        plant.step_with(&mut input);
+        // The period's first evaluation is also what it reports as applied.
+        assert_eq!(
+            *plant.applied_command(),
+            q1.map(|x| -x) + JointVector::<6>::repeat(0.5)
+        );
+        let expected: Vec<f64> = [0.0, h]
+            .iter()
+            .flat_map(|t0| stage_offsets.iter().map(move |f| t0 + f * h))
+            .collect();
+        assert_eq!(input.0.len(), expected.len(), "{integrator:?} x{substeps}");
+        for (t, e) in input.0.iter().zip(&expected) {
+            assert!(
+                (t - e).abs() < 1e-15,
+                "{integrator:?} x{substeps}: {t} vs {e}"
+            );
+        }
+    }
+}

@@ -200,7 +200,7 @@ impl<const N: usize> Plant<N> {
 
     /// Advances one period with the command of the last [`Plant::actuate`] held.
     pub fn step_actuated(&mut self) {
-        self.advance(&mut HeldTorque(self.applied));
+        self.advance(&mut HeldTorque(self.applied), self.applied);
     }
 
     /// Advances one period applying `command` (zero-order hold): actuate, then step.
@@ -211,12 +211,16 @@ impl<const N: usize> Plant<N> {
 
     /// Advances one period with a torque evaluated inside the integrator (trusted sources
     /// only: no sanitising; the drive's limits still apply).
+    /// The input is evaluated once at the start of the period: that value is both the
+    /// applied command and the first stage's torque.
     pub fn step_with<I: TorqueInput<N>>(&mut self, input: &mut I) {
         self.applied = input.torque(self.state.t, &self.state.q, &self.state.qd);
-        self.advance(input);
+        let first = self.applied;
+        self.advance(input, first);
     }
 
-    fn advance<I: TorqueInput<N>>(&mut self, input: &mut I) {
+    /// One period; `first` is the input's torque at the period's start, `(t, q, q̇)` now.
+    fn advance<I: TorqueInput<N>>(&mut self, input: &mut I, first: JointVector<N>) {
         let before = self.state;
         let substeps = self.options.substeps.max(1);
         let h = self.period_s / substeps as f64;
@@ -226,7 +230,12 @@ impl<const N: usize> Plant<N> {
             let t0 = before.t + s as f64 * h;
             let (q0, v0) = (self.state.q, self.state.qd);
             let no_bias = JointVector::<N>::zeros();
-            let a0 = self.acceleration(input, t0, &q0, &v0, &no_bias, &mut hit, &mut touching);
+            let command = if s == 0 {
+                first
+            } else {
+                input.torque(t0, &q0, &v0)
+            };
+            let a0 = self.acceleration(&command, &q0, &v0, &no_bias, &mut hit, &mut touching);
             let (friction, a_first) = match self.friction(&(v0 + a0 * h), h) {
                 Some(update) => (update.torque, (update.velocity - v0) / h),
                 None => (no_bias, a0),
@@ -271,23 +280,20 @@ impl<const N: usize> Plant<N> {
             .measure(&self.state.q, &self.state.qd, self.period_s);
     }
 
-    /// Rigid-body acceleration with drive limits and end stops, minus a held friction torque
-    /// `friction` (N m), rad/s².
-    #[allow(clippy::too_many_arguments)]
+    /// Rigid-body acceleration under the motor `command` (N m) with drive limits and end
+    /// stops, minus a held friction torque `friction` (N m), rad/s².
     #[inline]
-    fn acceleration<I: TorqueInput<N>>(
+    fn acceleration(
         &mut self,
-        input: &mut I,
-        t: f64,
+        command: &JointVector<N>,
         q: &JointVector<N>,
         qd: &JointVector<N>,
         friction: &JointVector<N>,
         hit: &mut LimitsHit,
         touching: &mut bool,
     ) -> JointVector<N> {
-        let command = input.torque(t, q, qd);
         let mut tau =
-            actuation::drive_torque(&self.model, &self.options, &command, qd, hit) - friction;
+            actuation::drive_torque(&self.model, &self.options, command, qd, hit) - friction;
         if self.options.end_stops.is_some() {
             *touching |= actuation::end_stop_torque(
                 &self.model,
@@ -318,13 +324,17 @@ impl<const N: usize> Plant<N> {
         let v0 = self.state.qd;
         let q2 = q0 + v0 * (h / 2.0);
         let v2 = v0 + a1 * (h / 2.0);
-        let a2 = self.acceleration(input, t0 + h / 2.0, &q2, &v2, friction, hit, touching);
+        let mut stage = |plant: &mut Self, t: f64, q: &JointVector<N>, v: &JointVector<N>| {
+            let command = input.torque(t, q, v);
+            plant.acceleration(&command, q, v, friction, hit, touching)
+        };
+        let a2 = stage(self, t0 + h / 2.0, &q2, &v2);
         let q3 = q0 + v2 * (h / 2.0);
         let v3 = v0 + a2 * (h / 2.0);
-        let a3 = self.acceleration(input, t0 + h / 2.0, &q3, &v3, friction, hit, touching);
+        let a3 = stage(self, t0 + h / 2.0, &q3, &v3);
         let q4 = q0 + v3 * h;
         let v4 = v0 + a3 * h;
-        let a4 = self.acceleration(input, t0 + h, &q4, &v4, friction, hit, touching);
+        let a4 = stage(self, t0 + h, &q4, &v4);
         self.state.q = q0 + (v0 + v2 * 2.0 + v3 * 2.0 + v4) * (h / 6.0);
         self.state.qd = v0 + (a1 + a2 * 2.0 + a3 * 2.0 + a4) * (h / 6.0);
     }

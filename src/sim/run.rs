@@ -2,7 +2,7 @@
 
 use crate::control::{BuiltinController, Controller, Delayed};
 use crate::dynamics::JointVector;
-use crate::plant::{FaultCounters, Plant};
+use crate::plant::{FaultCounters, Plant, TorqueInput};
 use crate::record::{Row, RunRecord};
 use crate::scenario::LoopSettings;
 
@@ -12,7 +12,8 @@ type ScenarioController<const N: usize> = Delayed<BuiltinController<N>, N>;
 /// The offline loop, one period per [`SimLoop::next_row`]: `controller` against `plant` for
 /// `settings.duration_s`, one row per period (`t = 0 ..= duration`). The controller sees the
 /// plant's measured state (a delayed controller holds the arm over its first periods, see
-/// [`Delayed`]). Rows are handed out as they are made, so a
+/// [`Delayed`]); a `continuous` profile is a torque input evaluated inside the integrator on
+/// the true state, and its row holds that torque at the row's time. Rows are handed out as they are made, so a
 /// long run streams to disk instead of filling memory.
 pub struct SimLoop<'a, const N: usize> {
     plant: &'a mut Plant<N>,
@@ -46,27 +47,34 @@ impl<'a, const N: usize> SimLoop<'a, N> {
         }
         let settings = self.settings;
         let t = self.k as f64 * settings.period_s;
-        let (q_measured, qd_measured) = *self.plant.measured();
-        let command = self.controller.update(t, &q_measured, &qd_measured);
         let state = *self.plant.state();
+        let stepping = self.k < self.steps;
+        let tau = if settings.continuous {
+            // Evaluated inside the integrator on the true state: the row holds its value at t,
+            // the one evaluation that is also the step's first stage.
+            let input = self.controller.inner_mut();
+            if stepping {
+                self.plant.step_with(input);
+                *self.plant.applied_command()
+            } else {
+                input.torque(t, &state.q, &state.qd)
+            }
+        } else {
+            let (q_measured, qd_measured) = *self.plant.measured();
+            let command = self.controller.update(t, &q_measured, &qd_measured);
+            let applied = self.plant.actuate(&command);
+            if stepping {
+                self.plant.step_actuated();
+            }
+            applied
+        };
         let row = Row {
             t,
             q: state.q,
             qd: state.qd,
-            tau: if settings.continuous {
-                command
-            } else {
-                self.plant.actuate(&command)
-            },
+            tau,
             desired: self.controller.desired(t),
         };
-        if self.k < self.steps {
-            if settings.continuous {
-                self.plant.step_with(self.controller.inner_mut());
-            } else {
-                self.plant.step_actuated();
-            }
-        }
         self.k += 1;
         Some(row)
     }
