@@ -7,10 +7,12 @@
 //!
 //! - error: max over the 2001 samples (1 ms apart) and the six joints of
 //!   `|q - q_ref| / max(1, |q_ref|)` (rad; relative on joint 6, which spins up to 1547 rad);
-//! - cost: wall time of one 2 s run (the fastest of R, after one unmeasured run; the median
-//!   is listed too), as ms of wall time per simulated second. armhil: `sim::simulate` (plant + the open-loop controller,
-//!   rows kept in memory, no files). MuJoCo: benches/mujoco/open_loop.c, built here against
-//!   the `mujoco` wheel's own C library (`mj_step` only).
+//! - cost: wall time of one 2 s run, as ms of wall time per simulated second: the fastest of
+//!   R rounds (the median is listed too). Each round times every setting once, armhil's and
+//!   MuJoCo's in turn, so a slow spell of the host lands on all of them alike. armhil:
+//!   `sim::simulate` (plant + the open-loop controller, rows kept in memory, no files).
+//!   MuJoCo: benches/mujoco/open_loop.c, built here against the `mujoco` wheel's own C
+//!   library (`mj_step` only), one process per timed run (after one unmeasured run in it).
 //!
 //! MuJoCo runs when `PYTHON -c "import mujoco"` works (PYTHON: `--mujoco-python`, else
 //! `$ARMHIL_MUJOCO_PYTHON`, else `python3`): `python3 -m venv /tmp/mj && /tmp/mj/bin/pip
@@ -28,6 +30,9 @@ mod trajectory_csv;
 use armhil::plant::Integrator;
 use armhil::plot::{plot_work_precision, WorkPrecisionSeries};
 use armhil::scenario::Scenario;
+
+/// The scenario's length, s (the reference's, and what benches/mujoco/open_loop.c runs).
+const SCENARIO_DURATION_S: f64 = 2.0;
 
 /// The reference's q at every 1 ms, `[t, q1..q6]`.
 type Samples = Vec<[f64; 7]>;
@@ -67,13 +72,12 @@ fn main() {
     let out_dir = root().join("target/bench-report");
     std::fs::create_dir_all(&out_dir).unwrap_or_else(|e| fail(&format!("{e}")));
 
-    let mut points = armhil_points(&reference, repeats);
+    let mut settings = armhil_settings(&reference);
     let mujoco = match find_mujoco(&python) {
         Ok((dir, version)) => {
             eprintln!("MuJoCo {version} from {}", dir.display());
             let program = build_mujoco_program(&dir, &out_dir);
-            let mujoco = mujoco_points(&program, &reference, repeats, &out_dir);
-            points.extend(mujoco);
+            settings.extend(mujoco_settings(&program, &reference, &out_dir));
             format!("MuJoCo {version} (C library of the `mujoco` wheel)")
         }
         Err(why) => {
@@ -81,6 +85,7 @@ fn main() {
             format!("MuJoCo: not run ({why})")
         }
     };
+    let points = measure(settings, repeats, SCENARIO_DURATION_S);
     let report = report(&points, &mujoco, repeats);
     print!("{report}");
     let md = out_dir.join("work-precision.md");
@@ -141,13 +146,59 @@ fn min_and_median(mut values: Vec<f64>) -> (f64, f64) {
     (values[0], values[values.len() / 2])
 }
 
-/// armhil's settings: RK4 and semi-implicit Euler, each with 1 ms / substeps.
-fn armhil_points(reference: &Samples, repeats: usize) -> Vec<Point> {
+/// A setting being measured: what it is, its error, and one timed run of it (seconds for
+/// the 2 s scenario).
+struct Setting {
+    family: &'static str,
+    setting: String,
+    /// Integration step, s.
+    dt: f64,
+    error: f64,
+    run: Box<dyn FnMut() -> f64>,
+}
+
+/// Times every setting `rounds` times, the settings taking turns round by round (a slow
+/// spell of the host lands on all of them alike, not on whichever was being measured).
+fn measure(mut settings: Vec<Setting>, rounds: usize, duration_s: f64) -> Vec<Point> {
+    let mut times = vec![Vec::with_capacity(rounds); settings.len()];
+    for round in 0..rounds {
+        for (setting, times) in settings.iter_mut().zip(&mut times) {
+            times.push((setting.run)());
+        }
+        eprintln!("round {}/{rounds} done", round + 1);
+    }
+    settings
+        .into_iter()
+        .zip(times)
+        .map(|(s, times)| {
+            let (fastest, median) = min_and_median(times);
+            Point {
+                family: s.family,
+                setting: s.setting,
+                dt: s.dt,
+                error: s.error,
+                cost_ms: fastest * 1e3 / duration_s,
+                median_ms: median * 1e3 / duration_s,
+            }
+        })
+        .collect()
+}
+
+/// armhil's settings: RK4 and semi-implicit Euler, each with 1 ms / substeps; the error from
+/// one unmeasured run.
+fn armhil_settings(reference: &Samples) -> Vec<Setting> {
     let scenario_path = root().join("configs/scenarios/open_loop_ideal.toml");
     let base = Scenario::load(&scenario_path).unwrap_or_else(|e| fail(&format!("{e}")));
+    if base.duration_s != SCENARIO_DURATION_S {
+        fail(&format!(
+            "{}: duration_s = {}, the reference has {SCENARIO_DURATION_S} s",
+            scenario_path.display(),
+            base.duration_s
+        ));
+    }
     let model = armhil::config::load_model::<6>(&armhil::config::irb120_config_path())
         .unwrap_or_else(|e| fail(&format!("{e}")));
-    let settings = [
+    let families = [
         (Integrator::Rk4, "armhil RK4", [1, 2, 4].as_slice()),
         (
             Integrator::SemiImplicitEuler,
@@ -155,13 +206,14 @@ fn armhil_points(reference: &Samples, repeats: usize) -> Vec<Point> {
             [1, 2, 4, 8, 16, 32].as_slice(),
         ),
     ];
-    let mut points = Vec::new();
-    for (integrator, family, substeps) in settings {
+    let mut settings = Vec::new();
+    for (integrator, family, substeps) in families {
         for &n in substeps {
             let mut scenario = base.clone();
             scenario.plant.integrator = integrator;
             scenario.plant.substeps = n;
-            let run = || {
+            let model = model.clone();
+            let run = move || {
                 let mut setup = armhil::scenario::build::<6>(&scenario, model.clone())
                     .unwrap_or_else(|e| fail(&format!("{e:?}")));
                 let start = Instant::now();
@@ -179,20 +231,16 @@ fn armhil_points(reference: &Samples, repeats: usize) -> Vec<Point> {
                 .iter()
                 .map(|row| std::array::from_fn(|k| if k == 0 { row.t } else { row.q[k - 1] }))
                 .collect();
-            let (fastest, median) = min_and_median((0..repeats).map(|_| run().0).collect());
-            let dt = scenario.period_s / n as f64;
-            points.push(Point {
+            settings.push(Setting {
                 family,
                 setting: format!("{n} substep{}", if n == 1 { "" } else { "s" }),
-                dt,
+                dt: base.period_s / n as f64,
                 error: error_against(reference, &samples),
-                cost_ms: fastest * 1e3 / base.duration_s,
-                median_ms: median * 1e3 / base.duration_s,
+                run: Box::new(move || run().0),
             });
-            eprintln!("{family}, {n} substeps: done");
         }
     }
-    points
+    settings
 }
 
 /// The `mujoco` package's directory and version, from `python`.
@@ -248,10 +296,38 @@ fn build_mujoco_program(mujoco_dir: &Path, out_dir: &Path) -> PathBuf {
     program
 }
 
-/// MuJoCo's Euler, implicitfast and RK4 at 1, 0.5 and 0.1 ms.
-fn mujoco_points(program: &Path, reference: &Samples, repeats: usize, out: &Path) -> Vec<Point> {
-    let urdf = root().join("tests/data/irb120_paper.urdf");
-    let mut points = Vec::new();
+/// One run of `program` for a setting: `runs` runs of the scenario (the first writes `csv`
+/// and is not timed when there are more), the fastest timed run's seconds.
+fn mujoco_run(program: &Path, integrator: &str, dt: f64, runs: usize, csv: &Path) -> f64 {
+    let output = Command::new(program)
+        .arg(root().join("tests/data/irb120_paper.urdf"))
+        .arg(integrator)
+        .arg(dt.to_string())
+        .arg(runs.to_string())
+        .arg(csv)
+        .output()
+        .unwrap_or_else(|e| fail(&format!("{}: {e}", program.display())));
+    let text = String::from_utf8_lossy(&output.stdout);
+    let ns: Vec<f64> = text
+        .split_whitespace()
+        .skip(1)
+        .filter_map(|v| v.parse().ok())
+        .collect();
+    let &[_median_ns, min_ns] = ns.as_slice() else {
+        fail(&format!(
+            "{} {integrator} {dt}: {}{}",
+            program.display(),
+            text,
+            String::from_utf8_lossy(&output.stderr)
+        ))
+    };
+    min_ns / 1e9
+}
+
+/// MuJoCo's Euler, implicitfast and RK4 at 1, 0.5 and 0.1 ms; the error from the samples of
+/// a first run, each timed run one run after an unmeasured one in a fresh process.
+fn mujoco_settings(program: &Path, reference: &Samples, out: &Path) -> Vec<Setting> {
+    let mut settings = Vec::new();
     for (integrator, family) in [
         ("euler", "MuJoCo Euler"),
         ("implicitfast", "MuJoCo implicitfast"),
@@ -259,40 +335,18 @@ fn mujoco_points(program: &Path, reference: &Samples, repeats: usize, out: &Path
     ] {
         for dt in [1e-3, 5e-4, 1e-4] {
             let csv = out.join(format!("mujoco-{integrator}-{dt}.csv"));
-            let output = Command::new(program)
-                .arg(&urdf)
-                .arg(integrator)
-                .arg(dt.to_string())
-                .arg((repeats + 1).to_string())
-                .arg(&csv)
-                .output()
-                .unwrap_or_else(|e| fail(&format!("{}: {e}", program.display())));
-            let text = String::from_utf8_lossy(&output.stdout);
-            let ns: Vec<f64> = text
-                .split_whitespace()
-                .skip(1)
-                .filter_map(|v| v.parse().ok())
-                .collect();
-            let &[median_ns, min_ns] = ns.as_slice() else {
-                fail(&format!(
-                    "{} {integrator} {dt}: {}{}",
-                    program.display(),
-                    text,
-                    String::from_utf8_lossy(&output.stderr)
-                ))
-            };
-            points.push(Point {
+            mujoco_run(program, integrator, dt, 1, &csv);
+            let program = program.to_path_buf();
+            settings.push(Setting {
                 family,
                 setting: format!("{} ms", dt * 1e3),
                 dt,
                 error: error_against(reference, &read_q_csv(&csv)),
-                cost_ms: min_ns / 1e6 / 2.0,
-                median_ms: median_ns / 1e6 / 2.0,
+                run: Box::new(move || mujoco_run(&program, integrator, dt, 2, &csv)),
             });
-            eprintln!("{family}, dt {dt}: done");
         }
     }
-    points
+    settings
 }
 
 /// Errors within this factor of a level count as reaching it: the same method (semi-implicit
@@ -312,8 +366,9 @@ fn report(points: &[Point], mujoco: &str, repeats: usize) -> String {
     let mut out = String::new();
     out.push_str(&format!(
         "# Work-precision: open loop, frictionless IRB 120, 2 s\n\n{mujoco}; cost = wall time \
-         per simulated second, fastest and median of {repeats} runs after one unmeasured run; \
-         the comparison uses the fastest.\n\n\
+         per simulated second, fastest and median of {repeats} rounds (each round times every \
+         setting once, in turn, after one unmeasured run of each); the comparison uses the \
+         fastest.\n\n\
          | integrator | setting | step | error (max rel.) | ms per simulated s, fastest | median |\n\
          |---|---|---:|---:|---:|---:|\n"
     ));
