@@ -210,9 +210,9 @@ impl<const N: usize> Plant<N> {
     }
 
     /// Advances one period with a torque evaluated inside the integrator (trusted sources
-    /// only: no sanitising; the drive's limits still apply).
-    /// The input is evaluated once at the start of the period: that value is both the
-    /// applied command and the first stage's torque.
+    /// only: no sanitising; the drive's limits still apply). The input is evaluated once at
+    /// the start of the period: that value is both the applied command and the first stage's
+    /// torque.
     pub fn step_with<I: TorqueInput<N>>(&mut self, input: &mut I) {
         self.applied = input.torque(self.state.t, &self.state.q, &self.state.qd);
         let first = self.applied;

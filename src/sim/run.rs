@@ -13,8 +13,8 @@ type ScenarioController<const N: usize> = Delayed<BuiltinController<N>, N>;
 /// `settings.duration_s`, one row per period (`t = 0 ..= duration`). The controller sees the
 /// plant's measured state (a delayed controller holds the arm over its first periods, see
 /// [`Delayed`]); a `continuous` profile is a torque input evaluated inside the integrator on
-/// the true state, and its row holds that torque at the row's time. Rows are handed out as they are made, so a
-/// long run streams to disk instead of filling memory.
+/// the true state, and its row holds that torque at the row's time. Rows are handed out as
+/// they are made, so a long run streams to disk instead of filling memory.
 pub struct SimLoop<'a, const N: usize> {
     plant: &'a mut Plant<N>,
     controller: &'a mut ScenarioController<N>,
