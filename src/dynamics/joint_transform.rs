@@ -185,13 +185,13 @@ impl JointFrame {
                 permutation,
                 translation,
             } => {
-                let (s, c) = q.sin_cos();
+                let (s, c) = super::sincos::sin_cos(q);
                 let rotation = right_rotate_z(c, s, columns(&permutation.to_matrix()));
                 (Placement::new(rotation, *translation), (c, s))
             }
             JointFrame::General => {
                 let rotation = if joint.axis == Vector3::z() {
-                    let (s, c) = q.sin_cos();
+                    let (s, c) = super::sincos::sin_cos(q);
                     right_rotate_z(c, s, columns(&joint.placement.rotation))
                 } else {
                     joint.placement.rotation * crate::model::rotation_about_axis(&joint.axis, q)

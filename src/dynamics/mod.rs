@@ -18,6 +18,7 @@ pub mod euler_lagrange;
 pub mod gravity;
 pub mod jacobian;
 pub(crate) mod joint_transform;
+pub(crate) mod sincos;
 
 /// The transform across joint `i` of workspace `ws` for the last `q`
 /// ([`joint_transform::JointTransform`]); borrows only the three fields it reads, so the

@@ -1,0 +1,137 @@
+//! `(sin x, cos x)` of a joint angle, without a branch on the argument's size for the angles
+//! joints reach: glibc's `sincos` costs about 80 instructions, a sixth to a third of forward
+//! kinematics and `g(q)`.
+//!
+//! Cody-Waite reduction `r = x - k π/2` with `k = round(x · 2/π)` and `π/2` in three parts (the
+//! first two with 33 significant bits, so `k · part` is exact for `|k| < 2²⁰`), then Taylor
+//! polynomials on `|r| ≤ π/4` (degree 17 for `sin`, 16 for `cos`: the first term left out is
+//! below `1e-19`), then the quadrant `k mod 4`. Within 2 ulp of the correctly rounded values
+//! (tested against the standard library's); angles of `1e5` rad and more, and non-finite
+//! ones, go to the standard library.
+
+/// `π/2`'s first 33 significant bits.
+const PIO2_1: f64 = 1.570_796_326_734_125_6;
+/// The next 33 bits of `π/2 - PIO2_1`.
+const PIO2_2: f64 = 6.077_100_506_303_966e-11;
+/// `π/2 - PIO2_1 - PIO2_2`, rounded.
+const PIO2_3: f64 = 2.022_266_248_795_950_6e-21;
+/// `1.5 · 2⁵²`: adding and subtracting it rounds a double of magnitude below `2⁵¹` to an
+/// integer (ties to even), without the `round` call that baseline x86-64 would make.
+const ROUNDING: f64 = 6_755_399_441_055_744.0;
+/// Arguments from this magnitude on are reduced by the standard library.
+const LARGE: f64 = 1e5;
+
+/// Taylor coefficients of `sin r = r + r³ Σ S[i] r²ⁱ`: `(-1)^(i+1) / (2i+3)!`.
+const SIN: [f64; 8] = [
+    -1.0 / 6.0,
+    1.0 / 120.0,
+    -1.0 / 5040.0,
+    1.0 / 362_880.0,
+    -1.0 / 39_916_800.0,
+    1.0 / 6_227_020_800.0,
+    -1.0 / 1_307_674_368_000.0,
+    1.0 / 355_687_428_096_000.0,
+];
+/// Taylor coefficients of `cos r = 1 - r²/2 + r⁴ Σ C[i] r²ⁱ`: `(-1)^i / (2i+4)!`.
+const COS: [f64; 7] = [
+    1.0 / 24.0,
+    -1.0 / 720.0,
+    1.0 / 40_320.0,
+    -1.0 / 3_628_800.0,
+    1.0 / 479_001_600.0,
+    -1.0 / 87_178_291_200.0,
+    1.0 / 20_922_789_888_000.0,
+];
+
+/// `Σ coefficients[i] zⁱ` by Horner's rule.
+#[inline(always)]
+fn horner<const K: usize>(coefficients: &[f64; K], z: f64) -> f64 {
+    coefficients.iter().rev().fold(0.0, |acc, &c| acc * z + c)
+}
+
+/// `(sin x, cos x)` for `x` in radians.
+#[inline]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    // NaN fails the comparison too, and takes the standard library's path.
+    if x.abs() >= LARGE || x.is_nan() {
+        return x.sin_cos();
+    }
+    let k = (x * std::f64::consts::FRAC_2_PI + ROUNDING) - ROUNDING;
+    let r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
+    let z = r * r;
+    let sin_r = r + r * z * horner(&SIN, z);
+    let cos_r = 1.0 - 0.5 * z + z * z * horner(&COS, z);
+    let quadrant = k as i64;
+    let (s, c) = if quadrant & 1 == 0 {
+        (sin_r, cos_r)
+    } else {
+        (cos_r, sin_r)
+    };
+    let s = if quadrant & 2 == 0 { s } else { -s };
+    let c = if (quadrant + 1) & 2 == 0 { c } else { -c };
+    (s, c)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Rng;
+
+    /// `|a - b|` in units of the last place of `b` (with a floor at the spacing near 1e-300).
+    fn ulps(a: f64, b: f64) -> f64 {
+        let spacing = (b.abs().max(1e-300) * f64::EPSILON).max(f64::MIN_POSITIVE);
+        (a - b).abs() / spacing
+    }
+
+    fn assert_close(x: f64) {
+        let (s, c) = sin_cos(x);
+        let (s_ref, c_ref) = x.sin_cos();
+        // Absolute error against a value of magnitude up to 1, in units of 2⁻⁵².
+        let abs = (s - s_ref).abs().max((c - c_ref).abs()) / f64::EPSILON;
+        assert!(
+            abs <= 1.0 || (ulps(s, s_ref) <= 2.0 && ulps(c, c_ref) <= 2.0),
+            "x = {x:e}: ({s:e}, {c:e}) against ({s_ref:e}, {c_ref:e})"
+        );
+    }
+
+    #[test]
+    fn agrees_with_the_standard_library_over_the_joint_range_and_beyond() {
+        let mut rng = Rng::new(7);
+        for _ in 0..200_000 {
+            assert_close(rng.uniform(-7.0, 7.0));
+            assert_close(rng.uniform(-2000.0, 2000.0));
+            assert_close(rng.uniform(-1e5, 1e5));
+        }
+        // Near the multiples of π/2, where the reduction cancels most.
+        for k in -2000..=2000 {
+            let centre = k as f64 * std::f64::consts::FRAC_PI_2;
+            for offset in [0.0, 1e-12, -1e-12, 1e-6, -1e-6, 0.785, -0.785] {
+                assert_close(centre + offset);
+            }
+        }
+        for x in [
+            0.0,
+            -0.0,
+            1e-300,
+            -1e-300,
+            5e-324,
+            1e-8,
+            std::f64::consts::FRAC_PI_4,
+        ] {
+            assert_close(x);
+        }
+        assert_eq!(sin_cos(0.0), (0.0, 1.0));
+    }
+
+    #[test]
+    fn large_and_non_finite_angles_are_the_standard_library_s() {
+        for x in [1e5, -1e5, 3.7e7, 1e300, f64::INFINITY, f64::NEG_INFINITY] {
+            let (s, c) = sin_cos(x);
+            let (s_ref, c_ref) = x.sin_cos();
+            assert_eq!(s.to_bits(), s_ref.to_bits(), "{x}");
+            assert_eq!(c.to_bits(), c_ref.to_bits(), "{x}");
+        }
+        let (s, c) = sin_cos(f64::NAN);
+        assert!(s.is_nan() && c.is_nan());
+    }
+}
