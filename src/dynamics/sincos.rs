@@ -1,6 +1,6 @@
-//! `(sin x, cos x)` of a joint angle, without a branch on the argument's size for the angles
-//! joints reach: glibc's `sincos` costs about 80 instructions, a sixth to a third of forward
-//! kinematics and `g(q)`.
+//! `(sin x, cos x)` of a joint angle by one short path for every angle below `1e5` rad (no
+//! table, no multi-precision reduction): glibc's `sincos` costs about 80 instructions, a sixth
+//! to a third of forward kinematics and `g(q)`; this one about 35.
 //!
 //! Cody-Waite reduction `r = x - k π/2` with `k = round(x · 2/π)` and `π/2` in three parts (the
 //! first two with 33 significant bits, so `k · part` is exact for `|k| < 2²⁰`), then Taylor

@@ -215,8 +215,7 @@ impl<const N: usize> Plant<N> {
     /// torque.
     pub fn step_with<I: TorqueInput<N>>(&mut self, input: &mut I) {
         self.applied = input.torque(self.state.t, &self.state.q, &self.state.qd);
-        let first = self.applied;
-        self.advance(input, first);
+        self.advance(input, self.applied);
     }
 
     /// One period; `first` is the input's torque at the period's start, `(t, q, q̇)` now.
