@@ -43,8 +43,16 @@ pub struct Roles {
 }
 
 /// Runs until a stop is requested: watches the local peer and tells `publisher`, mirrors
-/// what `queue` says of the far one. Prints each change.
+/// what `queue` says of the far one. Prints each change. Runs under SCHED_OTHER: a scan of
+/// the node list takes 0.2 to 2.5 ms, and under the bridge's SCHED_FIFO it would hold off
+/// the sample pump on the same core (same priority, no time slices) for that long, ten
+/// times a second: a late answer each time.
 pub fn run(roles: &Roles, publisher: &zenoh::pubsub::Publisher<'static>, queue: &SampleQueue) {
+    if let Err(e) = armhil::timing::leave_fifo() {
+        eprintln!(
+            "armhil-bridge: warning: the presence thread stays at the bridge's priority: {e}"
+        );
+    }
     let mut mirror: Option<Presence> = None;
     let mut local_alive = None;
     let mut abi_warned = false;

@@ -329,6 +329,8 @@ fn a_realtime_run_through_the_bridges_reports_the_hops() {
     let bridges = hosts.bridges();
     let plant = hosts.plant(&["--duration", "3", "--require", "0"]);
     let controller = hosts.controller(&[]);
+    std::thread::sleep(Duration::from_secs(1));
+    let threads = [&bridges.plant, &bridges.controller].map(|b| thread_policies(b.id()));
     let c = finish(controller, LIMIT);
     let p = finish(plant, LIMIT);
     assert!(c.status.success(), "controller: {}", stderr(&c));
@@ -365,7 +367,47 @@ fn a_realtime_run_through_the_bridges_reports_the_hops() {
         std::fs::read_to_string(hosts.out.join("run/bridge_remote.hgrm")).is_ok(),
         "the split is written as histograms too"
     );
-    bridges.stop();
+    let (plant_side, controller_side) = bridges.stop();
+    for (threads, text) in threads.iter().zip([plant_side, controller_side]) {
+        assert_housekeeping_below_the_samples(threads, &text);
+    }
+}
+
+/// (name, scheduling policy, real-time priority) of every thread of process `pid`, from
+/// /proc/PID/task/TID/stat (fields 40 and 41, after the name in parentheses).
+fn thread_policies(pid: u32) -> Vec<(String, u32, u32)> {
+    let tasks = std::fs::read_dir(format!("/proc/{pid}/task")).unwrap();
+    tasks
+        .flatten()
+        .filter_map(|task| std::fs::read_to_string(task.path().join("stat")).ok())
+        .map(|stat| {
+            let (head, tail) = stat.rsplit_once(')').unwrap();
+            let name = head.split_once('(').unwrap().1.to_string();
+            let fields: Vec<&str> = tail.split_whitespace().collect();
+            // `tail` starts at field 3 (the state).
+            let field = |n: usize| fields[n - 3].parse::<u32>().unwrap();
+            (name, field(41), field(40))
+        })
+        .collect()
+}
+
+/// A bridge's presence thread (the node-list scans) runs under SCHED_OTHER, and, when the
+/// bridge could take real-time scheduling (its stderr has no warning), every other thread
+/// (the pumps, Zenoh's) under SCHED_FIFO 60.
+fn assert_housekeeping_below_the_samples(threads: &[(String, u32, u32)], stderr: &str) {
+    let presence: Vec<_> = threads.iter().filter(|t| t.0 == "presence").collect();
+    assert_eq!(presence.len(), 1, "one presence thread: {threads:?}");
+    assert_eq!(presence[0].1, libc::SCHED_OTHER as u32, "{threads:?}");
+    if !stderr.contains("cannot set SCHED_FIFO") {
+        let fifo = (libc::SCHED_FIFO as u32, 60);
+        for thread in threads.iter().filter(|t| t.0 != "presence") {
+            assert_eq!((thread.1, thread.2), fifo, "{thread:?} of {threads:?}");
+        }
+        assert!(
+            threads.len() > 3,
+            "the pumps and Zenoh's threads: {threads:?}"
+        );
+    }
 }
 
 /// A scenario file: the default one with the controller's patience for a silent plant raised,

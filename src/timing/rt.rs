@@ -96,6 +96,22 @@ pub fn apply(options: &RtOptions) -> RtGuard {
     guard
 }
 
+/// Returns the calling thread to SCHED_OTHER, for the housekeeping of a real-time process (a
+/// scan of iceoryx2's node list, a status message): under SCHED_FIFO, which does not share a
+/// core by time slices, such work would hold off the process's sample threads of the same
+/// priority on its core for as long as it runs. Threads the caller creates afterwards
+/// inherit SCHED_OTHER; the CPU affinity stays.
+pub fn leave_fifo() -> std::io::Result<()> {
+    let param = libc::sched_param { sched_priority: 0 };
+    // SAFETY: valid sched_param; pid 0 is the calling thread.
+    let rc = unsafe { libc::sched_setscheduler(0, libc::SCHED_OTHER, &param) };
+    if rc == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error())
+    }
+}
+
 /// [`apply`], then one warning line per setting that could not be applied, prefixed by `tool`.
 pub fn apply_or_warn(tool: &str, options: &RtOptions) -> RtGuard {
     let guard = apply(options);
