@@ -52,7 +52,8 @@ fn horner<const K: usize>(coefficients: &[f64; K], z: f64) -> f64 {
 /// `(sin x, cos x)` for `x` in radians.
 #[inline]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    // NaN fails the comparison too, and takes the standard library's path.
+    // NaN fails the magnitude comparison, hence its own test: it takes the standard
+    // library's path too.
     if x.abs() >= LARGE || x.is_nan() {
         return x.sin_cos();
     }

@@ -46,20 +46,13 @@ pub fn apply(options: &RtOptions) -> RtGuard {
         }
     }
     if let Some(priority) = options.fifo_priority {
-        let param = libc::sched_param {
-            sched_priority: priority,
-        };
-        // SAFETY: valid sched_param for the calling thread.
-        let rc = unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &param) };
-        if rc == 0 {
-            guard
+        match set_scheduler(libc::SCHED_FIFO, priority) {
+            Ok(()) => guard
                 .applied
-                .push(format!("SCHED_FIFO priority {priority}"));
-        } else {
-            guard.warnings.push(format!(
-                "cannot set SCHED_FIFO {priority}: {}",
-                std::io::Error::last_os_error()
-            ));
+                .push(format!("SCHED_FIFO priority {priority}")),
+            Err(e) => guard
+                .warnings
+                .push(format!("cannot set SCHED_FIFO {priority}: {e}")),
         }
     }
     if options.lock_memory {
@@ -102,9 +95,16 @@ pub fn apply(options: &RtOptions) -> RtGuard {
 /// priority on its core for as long as it runs. Threads the caller creates afterwards
 /// inherit SCHED_OTHER; the CPU affinity stays.
 pub fn leave_fifo() -> std::io::Result<()> {
-    let param = libc::sched_param { sched_priority: 0 };
+    set_scheduler(libc::SCHED_OTHER, 0)
+}
+
+/// `sched_setscheduler` of the calling thread (pid 0) to `policy` at `priority`.
+fn set_scheduler(policy: i32, priority: i32) -> std::io::Result<()> {
+    let param = libc::sched_param {
+        sched_priority: priority,
+    };
     // SAFETY: valid sched_param; pid 0 is the calling thread.
-    let rc = unsafe { libc::sched_setscheduler(0, libc::SCHED_OTHER, &param) };
+    let rc = unsafe { libc::sched_setscheduler(0, policy, &param) };
     if rc == 0 {
         Ok(())
     } else {
