@@ -1,6 +1,6 @@
-//! The controller on another host, measured: armhil through two bridges beside a raw Zenoh
-//! ping-pong and a raw UDP ping-pong (the floor) over the same link, in the same run. Nothing
-//! here asserts a time.
+//! The controller on another host, measured: armhil through two bridges beside raw Zenoh
+//! ping-pongs (on the bridges' low-latency transport, and on Zenoh's standard one) and a raw
+//! UDP ping-pong (the floor) over the same link, in the same run. Nothing here asserts a time.
 //!
 //! `cargo bench -p armhil-bridge --bench remote` measures over loopback (about 1 min).
 //! `... -- --netns` (root, iproute2 and tc's netem) puts each side in a network namespace of its
@@ -23,7 +23,8 @@
 #[path = "../../tests/common/domain.rs"]
 mod domain;
 #[path = "../src/link.rs"]
-#[allow(dead_code)]
+#[allow(dead_code, unused_imports)]
+// the bridge's items this bench does not use, and its unit tests
 mod link;
 
 use std::net::UdpSocket;
@@ -236,7 +237,10 @@ fn strings(items: &[&str]) -> Vec<String> {
 struct Row {
     link: String,
     udp: Value,
+    /// Raw Zenoh on the bridges' transport (low-latency).
     zenoh: Value,
+    /// Raw Zenoh on Zenoh's standard transport (its default).
+    zenoh_standard: Value,
     armhil: Value,
 }
 
@@ -270,7 +274,7 @@ impl Ports {
 fn measure(link: &Link, sides: &Sides, seconds: u64, rounds: usize, placements: bool) -> Vec<Row> {
     let name = link.name;
     let ports = Ports::new(&sides.controller_addr, link.emulated.is_some());
-    let mut emulator = link.emulated.map(|(delay, jitter, loss)| {
+    let _emulator = link.emulated.map(|(delay, jitter, loss)| {
         let mut args = strings(&["--role", "link-emulator"]);
         args.extend([delay, jitter, loss].map(|v| v.to_string()));
         for port in [17600, 17601, 17602] {
@@ -281,52 +285,74 @@ fn measure(link: &Link, sides: &Sides, seconds: u64, rounds: usize, placements: 
             .spawn()
             .expect("start the link emulator");
         std::thread::sleep(Duration::from_millis(200));
-        child
+        KilledOnDrop(child)
     });
     let count = (seconds * 1000).to_string();
     let deadline = deadline_us(link);
-    let (mut udp, mut zenoh, mut pinned, mut unpinned) = (vec![], vec![], vec![], vec![]);
+    let bridges_transport =
+        match link::Transport::for_endpoints(&zenoh_endpoints(false, &ports.bridge_client)) {
+            link::Transport::LowLatency => "lowlatency",
+            link::Transport::Standard => "standard",
+        };
+    let (mut udp, mut pinned, mut unpinned) = (vec![], vec![], vec![]);
+    let (mut zenoh, mut zenoh_standard) = (vec![], vec![]);
     // Rounds alternate the measurements, so that a slow spell of the shared host falls on
     // all of them; each number is the median over the rounds.
     for round in 1..=rounds {
         eprintln!(
-            "remote bench: {name}: round {round}/{rounds}: UDP, Zenoh, armhil ({seconds} s each)"
+            "remote bench: {name}: round {round}/{rounds}: UDP, Zenoh (two transports), armhil ({seconds} s each)"
         );
         udp.push(ping_pong(
             sides,
             &strings(&["--role", "udp-echo", &ports.udp_server]),
             &strings(&["--role", "udp-ping", &ports.udp_client, &count]),
         ));
-        zenoh.push(ping_pong(
-            sides,
-            &strings(&["--role", "zenoh-echo", &ports.zenoh_server]),
-            &strings(&["--role", "zenoh-ping", &ports.zenoh_client, &count]),
-        ));
+        let zenoh_ping_pong = |transport: &str| {
+            ping_pong(
+                sides,
+                &strings(&["--role", "zenoh-echo", &ports.zenoh_server, transport]),
+                &strings(&[
+                    "--role",
+                    "zenoh-ping",
+                    &ports.zenoh_client,
+                    &count,
+                    transport,
+                ]),
+            )
+        };
+        zenoh.push(zenoh_ping_pong(bridges_transport));
+        zenoh_standard.push(if bridges_transport == "standard" {
+            zenoh.last().unwrap().clone()
+        } else {
+            zenoh_ping_pong("standard")
+        });
         pinned.push(through_bridges(sides, &ports, seconds, true, deadline));
         if placements {
             unpinned.push(through_bridges(sides, &ports, seconds, false, deadline));
         }
     }
-    let (udp, zenoh) = (median(&udp), median(&zenoh));
-    let mut rows = vec![Row {
-        link: name.to_string(),
-        udp: udp.clone(),
-        zenoh: zenoh.clone(),
-        armhil: median(&pinned),
-    }];
+    let row = |link: String, armhil: &[Value]| Row {
+        link,
+        udp: median(&udp),
+        zenoh: median(&zenoh),
+        zenoh_standard: median(&zenoh_standard),
+        armhil: median(armhil),
+    };
+    let mut rows = vec![row(name.to_string(), &pinned)];
     if placements {
-        rows.push(Row {
-            link: format!("{name}, bridges unpinned"),
-            udp,
-            zenoh,
-            armhil: median(&unpinned),
-        });
-    }
-    if let Some(child) = emulator.as_mut() {
-        let _ = child.kill();
-        let _ = child.wait();
+        rows.push(row(format!("{name}, bridges unpinned"), &unpinned));
     }
     rows
+}
+
+/// A child process that ends with its owner, also when a measurement panics.
+struct KilledOnDrop(Child);
+
+impl Drop for KilledOnDrop {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
 }
 
 /// The median of each number over `runs` (objects field by field; anything else from the
@@ -549,6 +575,16 @@ fn us(v: &Value, key: &str) -> String {
     }
 }
 
+/// "p50 / p99 / p99.9" of a ping-pong.
+fn percentiles(v: &Value) -> String {
+    format!(
+        "{} / {} / {}",
+        us(v, "p50_us"),
+        us(v, "p99_us"),
+        us(v, "p99_9_us")
+    )
+}
+
 fn ratio(a: &Value, b: &Value, key: &str, compliance: f64) -> String {
     match (a[key].as_f64(), b[key].as_f64()) {
         (Some(x), Some(y)) if y > 0.0 && compliance >= 99.0 => format!("{:.2}", x / y),
@@ -560,8 +596,8 @@ fn ratio(a: &Value, b: &Value, key: &str, compliance: f64) -> String {
 fn markdown(rows: &[Row], seconds: u64, rounds: usize) -> String {
     let mut t = format!(
         "Paced 1 kHz round trips, µs (p50 / p99 / p99.9): the median of {rounds} rounds of {seconds} s, the measurements alternating. armhil: the plant's round trip of the answers in time (a ratio marked * leaves out the late answers of a run below 99 % compliance; none is given below 90 %); the bridge's wait counts every answer.\n\n\
-         | link | UDP floor | raw Zenoh | armhil via 2 bridges | deadline | compliance | of which bridge_remote | bridge wait, all answers (p50 / p99) | armhil / Zenoh (p50, p99) | bridge CPU, plant / controller side |\n\
-         |---|---|---|---|---|---|---|---|---|---|\n"
+         | link | UDP floor | raw Zenoh, low-latency transport (the bridges') | raw Zenoh, standard transport (Zenoh's default) | armhil via 2 bridges | deadline | compliance | of which bridge_remote | bridge wait, all answers (p50 / p99) | armhil / Zenoh low-latency (p50, p99) | armhil / Zenoh standard (p50, p99) | bridge CPU, plant / controller side |\n\
+         |---|---|---|---|---|---|---|---|---|---|---|---|\n"
     );
     for r in rows {
         let rt = &r.armhil["round_trip"];
@@ -569,14 +605,11 @@ fn markdown(rows: &[Row], seconds: u64, rounds: usize) -> String {
         let all = &r.armhil["bridge_wait_all"];
         let compliance = r.armhil["compliance_percent"].as_f64().unwrap_or(f64::NAN);
         t += &format!(
-            "| {} | {} / {} / {} | {} / {} / {} | {} / {} / {} | {:.0} µs | {:.2} % | {} / {} | {} / {} | {}, {} | {:.1} % / {:.1} % |\n",
+            "| {} | {} | {} | {} | {} / {} / {} | {:.0} µs | {:.2} % | {} / {} | {} / {} | {}, {} | {}, {} | {:.1} % / {:.1} % |\n",
             r.link,
-            us(&r.udp, "p50_us"),
-            us(&r.udp, "p99_us"),
-            us(&r.udp, "p99_9_us"),
-            us(&r.zenoh, "p50_us"),
-            us(&r.zenoh, "p99_us"),
-            us(&r.zenoh, "p99_9_us"),
+            percentiles(&r.udp),
+            percentiles(&r.zenoh),
+            percentiles(&r.zenoh_standard),
             us(rt, "p50_us"),
             us(rt, "p99_us"),
             us(rt, "p99_9_us"),
@@ -588,6 +621,8 @@ fn markdown(rows: &[Row], seconds: u64, rounds: usize) -> String {
             us(all, "p99_us"),
             ratio(rt, &r.zenoh, "p50_us", compliance),
             ratio(rt, &r.zenoh, "p99_us", compliance),
+            ratio(rt, &r.zenoh_standard, "p50_us", compliance),
+            ratio(rt, &r.zenoh_standard, "p99_us", compliance),
             r.armhil["cpu_percent_plant_bridge"].as_f64().unwrap_or(f64::NAN),
             r.armhil["cpu_percent_controller_bridge"]
                 .as_f64()
@@ -600,10 +635,11 @@ fn markdown(rows: &[Row], seconds: u64, rounds: usize) -> String {
         .map(|r| {
             let lost = |v: &Value| v["lost"].as_f64().unwrap_or(f64::NAN);
             format!(
-                "{}: UDP {:.0}, Zenoh {:.0}",
+                "{}: UDP {:.0}, Zenoh low-latency {:.0}, Zenoh standard {:.0}",
                 r.link,
                 lost(&r.udp),
-                lost(&r.zenoh)
+                lost(&r.zenoh),
+                lost(&r.zenoh_standard)
             )
         })
         .collect();
@@ -626,10 +662,22 @@ fn role(args: &[String]) {
     match args[0].as_str() {
         "udp-echo" => udp_echo(&args[1]),
         "udp-ping" => print_json(udp_ping(&args[1], args[2].parse().unwrap())),
-        "zenoh-echo" => zenoh_echo(&args[1]),
-        "zenoh-ping" => print_json(zenoh_ping(&args[1], args[2].parse().unwrap())),
+        "zenoh-echo" => zenoh_echo(&args[1], transport(&args[2])),
+        "zenoh-ping" => print_json(zenoh_ping(
+            &args[1],
+            args[2].parse().unwrap(),
+            transport(&args[3]),
+        )),
         "link-emulator" => link_emulator(&args[1..]),
         other => panic!("unknown role {other}"),
+    }
+}
+
+fn transport(name: &str) -> link::Transport {
+    match name {
+        "lowlatency" => link::Transport::LowLatency,
+        "standard" => link::Transport::Standard,
+        other => panic!("unknown Zenoh transport {other}"),
     }
 }
 
@@ -718,9 +766,9 @@ fn zenoh_endpoints(listen: bool, endpoint: &str) -> link::Endpoints {
 }
 
 /// Answers each ping from Zenoh's own receive thread (a callback), as zenoh's z_pong does.
-fn zenoh_echo(endpoint: &str) {
+fn zenoh_echo(endpoint: &str, transport: link::Transport) {
     pin(1);
-    let session = link::open(&zenoh_endpoints(true, endpoint)).unwrap();
+    let session = link::open(&zenoh_endpoints(true, endpoint), transport).unwrap();
     let publisher = Arc::new(link::sample_publisher(&session, "armhil-bench/pong").unwrap());
     let _subscriber = session
         .declare_subscriber("armhil-bench/ping")
@@ -737,9 +785,9 @@ fn zenoh_echo(endpoint: &str) {
     }
 }
 
-fn zenoh_ping(endpoint: &str, count: u64) -> (Histogram<u64>, u64) {
+fn zenoh_ping(endpoint: &str, count: u64, transport: link::Transport) -> (Histogram<u64>, u64) {
     pin(0);
-    let session = link::open(&zenoh_endpoints(false, endpoint)).unwrap();
+    let session = link::open(&zenoh_endpoints(false, endpoint), transport).unwrap();
     let publisher = link::sample_publisher(&session, "armhil-bench/ping").unwrap();
     let answers = link::subscribe(&session, "armhil-bench/pong").unwrap();
     let started = Instant::now();

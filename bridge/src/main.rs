@@ -56,7 +56,9 @@ struct Args {
     /// The local iceoryx2 domain (the one the plant, or the controller, uses here).
     #[arg(long, env = "ARMHIL_DOMAIN", default_value = transport::DEFAULT_DOMAIN)]
     domain: String,
-    /// A Zenoh endpoint to listen on, e.g. tcp/0.0.0.0:7447 (repeatable).
+    /// A Zenoh endpoint to listen on, e.g. tcp/0.0.0.0:7447 (repeatable). With TCP endpoints
+    /// only, the bridges use Zenoh's low-latency transport; any udp/ endpoint keeps the
+    /// standard one.
     #[arg(long, value_name = "ENDPOINT")]
     listen: Vec<String>,
     /// A Zenoh endpoint of the other bridge to connect to, e.g. tcp/10.0.0.1:7447
@@ -147,7 +149,8 @@ fn run(args: &Args) -> Result<(), String> {
         listen: args.listen.clone(),
         connect: args.connect.clone(),
     };
-    let session = link::open(&endpoints).map_err(|e| e.0)?;
+    let transport = link::Transport::for_endpoints(&endpoints);
+    let session = link::open(&endpoints, transport).map_err(|e| e.0)?;
     let keys = Keys::new(&args.prefix);
     let (domain, prefix) = (args.domain.as_str(), args.prefix.as_str());
     let place = sides::Place {
@@ -186,8 +189,13 @@ fn run(args: &Args) -> Result<(), String> {
         .spawn(move || presence::run(&roles, &presence_pub, &presence_sub))
         .map_err(|e| format!("cannot start the presence thread: {e}"))?;
     eprintln!(
-        "armhil-bridge: {side} side of prefix {prefix:?} in domain {domain:?}, Zenoh listen {:?} connect {:?}; Ctrl-C stops",
-        args.listen, args.connect
+        "armhil-bridge: {side} side of prefix {prefix:?} in domain {domain:?}, Zenoh listen {:?} connect {:?} ({} transport); Ctrl-C stops",
+        args.listen,
+        args.connect,
+        match transport {
+            link::Transport::LowLatency => "low-latency",
+            link::Transport::Standard => "standard",
+        }
     );
     let started = Instant::now();
     let allocations_at_start = alloc_count::allocations();

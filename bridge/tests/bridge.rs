@@ -367,10 +367,43 @@ fn a_realtime_run_through_the_bridges_reports_the_hops() {
         std::fs::read_to_string(hosts.out.join("run/bridge_remote.hgrm")).is_ok(),
         "the split is written as histograms too"
     );
+    // Zenoh's low-latency transport (TCP links): each outgoing pump sends its samples on the
+    // socket itself; on the standard transport each sample wakes Zenoh's tx thread instead.
+    for bridge in [&bridges.plant, &bridges.controller] {
+        let tx_wakeups = thread_wakeups(bridge.id(), "tx-");
+        assert!(
+            tx_wakeups < answered / 4,
+            "Zenoh's tx threads slept and woke {tx_wakeups} times for {answered} samples"
+        );
+    }
     let (plant_side, controller_side) = bridges.stop();
     for (threads, text) in threads.iter().zip([plant_side, controller_side]) {
         assert_housekeeping_below_the_samples(threads, &text);
+        assert!(text.contains("(low-latency transport)"), "{text}");
     }
+}
+
+/// How often the threads of process `pid` whose names begin with `prefix` went to sleep
+/// (`voluntary_ctxt_switches` of /proc/PID/task/TID/status, summed).
+fn thread_wakeups(pid: u32, prefix: &str) -> u64 {
+    let tasks = std::fs::read_dir(format!("/proc/{pid}/task")).unwrap();
+    let statuses: Vec<String> = tasks
+        .flatten()
+        .filter_map(|task| std::fs::read_to_string(task.path().join("status")).ok())
+        .filter(|status| {
+            status.lines().any(|l| {
+                l.strip_prefix("Name:")
+                    .is_some_and(|n| n.trim().starts_with(prefix))
+            })
+        })
+        .collect();
+    assert!(!statuses.is_empty(), "no thread {prefix}* in process {pid}");
+    statuses
+        .iter()
+        .flat_map(|status| status.lines())
+        .filter_map(|l| l.strip_prefix("voluntary_ctxt_switches:"))
+        .map(|n| n.trim().parse::<u64>().unwrap())
+        .sum()
 }
 
 /// (name, scheduling policy, real-time priority) of every thread of process `pid`, from
