@@ -199,7 +199,7 @@ fn armhil_settings(reference: &Samples) -> Vec<Setting> {
     let model = armhil::config::load_model::<6>(&armhil::config::irb120_config_path())
         .unwrap_or_else(|e| fail(&format!("{e}")));
     let families = [
-        (Integrator::Rk4, "armhil RK4", [1, 2, 4].as_slice()),
+        (Integrator::Rk4, "armhil RK4", [1, 2, 4, 8].as_slice()),
         (
             Integrator::SemiImplicitEuler,
             "armhil semi-implicit Euler",
