@@ -44,7 +44,7 @@ impl Keys {
 pub enum Transport {
     /// Zenoh's low-latency transport (`transport/unicast/lowlatency`, which needs QoS off):
     /// a put writes the link from the putting thread instead of handing the sample to Zenoh's
-    /// tx thread, one thread wake-up less per sample each way (about 40 µs less round trip
+    /// tx thread, one thread wake-up less per sample each way (about 25 µs less round trip
     /// through two bridges on this project's machine; docs/remote-controllers.md). No
     /// fragmentation (a sample is far below the 64 KiB batch) and no priorities (a bridge
     /// sends only samples and presence). A far bridge without it (an older build) leaves the
