@@ -345,6 +345,18 @@ fn measure(link: &Link, sides: &Sides, seconds: u64, rounds: usize, placements: 
     rows
 }
 
+/// The bench's two iceoryx2 domains, removed when a measurement ends, also when it panics.
+struct RemovedOnDrop([String; 2]);
+
+impl Drop for RemovedOnDrop {
+    fn drop(&mut self) {
+        for domain in &self.0 {
+            armhil::transport::cleanup_dead_nodes(domain);
+            domain::remove_domain(domain);
+        }
+    }
+}
+
 /// A child process that ends with its owner, also when a measurement panics.
 struct KilledOnDrop(Child);
 
@@ -437,6 +449,7 @@ fn through_bridges(
     let _ = std::fs::remove_dir_all(&out);
     std::fs::create_dir_all(&out).unwrap();
     let (plant_domain, controller_domain) = (format!("arbp{id}_"), format!("arbc{id}_"));
+    let _domains = RemovedOnDrop([plant_domain.clone(), controller_domain.clone()]);
     let prefix = format!("bench{id}");
     let bridge = |prefix_cmd: &[String], side: &str, domain: &str, how: &str, json: &Path| {
         let endpoint = if how == "--listen" {
@@ -551,10 +564,6 @@ fn through_bridges(
             .unwrap_or(Value::Null)
     };
     let _ = std::fs::remove_dir_all(&out);
-    for domain in [&plant_domain, &controller_domain] {
-        armhil::transport::cleanup_dead_nodes(domain);
-        domain::remove_domain(domain);
-    }
     json!({
         "deadline_us": deadline_us,
         "compliance_percent": report["compliance_percent"],
