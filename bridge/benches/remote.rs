@@ -290,10 +290,7 @@ fn measure(link: &Link, sides: &Sides, seconds: u64, rounds: usize, placements: 
     let count = (seconds * 1000).to_string();
     let deadline = deadline_us(link);
     let bridges_transport =
-        match link::Transport::for_endpoints(&zenoh_endpoints(false, &ports.bridge_client)) {
-            link::Transport::LowLatency => "lowlatency",
-            link::Transport::Standard => "standard",
-        };
+        link::Transport::for_endpoints(&zenoh_endpoints(false, &ports.bridge_client));
     let (mut udp, mut pinned, mut unpinned) = (vec![], vec![], vec![]);
     let (mut zenoh, mut zenoh_standard) = (vec![], vec![]);
     // Rounds alternate the measurements, so that a slow spell of the shared host falls on
@@ -307,7 +304,8 @@ fn measure(link: &Link, sides: &Sides, seconds: u64, rounds: usize, placements: 
             &strings(&["--role", "udp-echo", &ports.udp_server]),
             &strings(&["--role", "udp-ping", &ports.udp_client, &count]),
         ));
-        let zenoh_ping_pong = |transport: &str| {
+        let zenoh_ping_pong = |transport: link::Transport| {
+            let transport = transport.name();
             ping_pong(
                 sides,
                 &strings(&["--role", "zenoh-echo", &ports.zenoh_server, transport]),
@@ -321,10 +319,10 @@ fn measure(link: &Link, sides: &Sides, seconds: u64, rounds: usize, placements: 
             )
         };
         zenoh.push(zenoh_ping_pong(bridges_transport));
-        zenoh_standard.push(if bridges_transport == "standard" {
+        zenoh_standard.push(if bridges_transport == link::Transport::Standard {
             zenoh.last().unwrap().clone()
         } else {
-            zenoh_ping_pong("standard")
+            zenoh_ping_pong(link::Transport::Standard)
         });
         pinned.push(through_bridges(sides, &ports, seconds, true, deadline));
         if placements {
@@ -683,11 +681,10 @@ fn role(args: &[String]) {
 }
 
 fn transport(name: &str) -> link::Transport {
-    match name {
-        "lowlatency" => link::Transport::LowLatency,
-        "standard" => link::Transport::Standard,
-        other => panic!("unknown Zenoh transport {other}"),
-    }
+    [link::Transport::LowLatency, link::Transport::Standard]
+        .into_iter()
+        .find(|t| t.name() == name)
+        .unwrap_or_else(|| panic!("unknown Zenoh transport {name}"))
 }
 
 fn print_json(h: (Histogram<u64>, u64)) {

@@ -55,6 +55,14 @@ pub enum Transport {
 }
 
 impl Transport {
+    /// Its name, as the bridge's start-up line and the bench's roles write it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Transport::LowLatency => "low-latency",
+            Transport::Standard => "standard",
+        }
+    }
+
     /// The bridges' transport: low-latency when every endpoint is TCP, standard otherwise.
     /// The low-latency transport has no sequence numbers and relies on the link's order:
     /// over UDP with jitter (datagrams reordered: the bench's emulator, 100 ± 20 µs each

@@ -192,10 +192,7 @@ fn run(args: &Args) -> Result<(), String> {
         "armhil-bridge: {side} side of prefix {prefix:?} in domain {domain:?}, Zenoh listen {:?} connect {:?} ({} transport); Ctrl-C stops",
         args.listen,
         args.connect,
-        match transport {
-            link::Transport::LowLatency => "low-latency",
-            link::Transport::Standard => "standard",
-        }
+        transport.name()
     );
     let started = Instant::now();
     let allocations_at_start = alloc_count::allocations();

@@ -383,13 +383,19 @@ fn a_realtime_run_through_the_bridges_reports_the_hops() {
     }
 }
 
+/// /proc/PID/task/TID/`file` of every thread of process `pid` (a thread that ended meanwhile
+/// is left out).
+fn task_files(pid: u32, file: &str) -> impl Iterator<Item = String> + '_ {
+    let tasks = std::fs::read_dir(format!("/proc/{pid}/task")).unwrap();
+    tasks
+        .flatten()
+        .filter_map(move |task| std::fs::read_to_string(task.path().join(file)).ok())
+}
+
 /// How often the threads of process `pid` whose names begin with `prefix` went to sleep
 /// (`voluntary_ctxt_switches` of /proc/PID/task/TID/status, summed).
 fn thread_wakeups(pid: u32, prefix: &str) -> u64 {
-    let tasks = std::fs::read_dir(format!("/proc/{pid}/task")).unwrap();
-    let statuses: Vec<String> = tasks
-        .flatten()
-        .filter_map(|task| std::fs::read_to_string(task.path().join("status")).ok())
+    let statuses: Vec<String> = task_files(pid, "status")
         .filter(|status| {
             status.lines().any(|l| {
                 l.strip_prefix("Name:")
@@ -409,10 +415,7 @@ fn thread_wakeups(pid: u32, prefix: &str) -> u64 {
 /// (name, scheduling policy, real-time priority) of every thread of process `pid`, from
 /// /proc/PID/task/TID/stat (fields 40 and 41, after the name in parentheses).
 fn thread_policies(pid: u32) -> Vec<(String, u32, u32)> {
-    let tasks = std::fs::read_dir(format!("/proc/{pid}/task")).unwrap();
-    tasks
-        .flatten()
-        .filter_map(|task| std::fs::read_to_string(task.path().join("stat")).ok())
+    task_files(pid, "stat")
         .map(|stat| {
             let (head, tail) = stat.rsplit_once(')').unwrap();
             let name = head.split_once('(').unwrap().1.to_string();
