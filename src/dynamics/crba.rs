@@ -1,7 +1,7 @@
 //! Composite-rigid-body algorithm for the joint-space inertia matrix.
 
 use super::joint;
-use super::kinematics::update_joint_transforms;
+use super::kinematics::update_joint_angles;
 use super::{JointMatrix, JointVector, Workspace};
 use crate::model::RobotModel;
 
@@ -18,11 +18,11 @@ pub fn crba<const N: usize>(
     ws: &mut Workspace<N>,
     q: &JointVector<N>,
 ) -> JointMatrix<N> {
-    update_joint_transforms(model, ws, q);
+    update_joint_angles(model, ws, q);
     let mut m = JointMatrix::<N>::zeros();
     for j in (0..N).rev() {
         let composite = if j + 1 < N {
-            let moved = ws.composite[j + 1].to_parent(&ws.parent_to_body[j + 1]);
+            let moved = joint!(ws, j + 1).inertia_to_parent(&ws.composite[j + 1]);
             ws.body_inertia[j] + moved
         } else {
             ws.body_inertia[j]

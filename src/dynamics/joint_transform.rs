@@ -65,6 +65,8 @@ pub(crate) struct SignedPermutation {
     columns: Order,
     /// `sign` in column order: column `k`'s entry.
     column_sign: [f64; 3],
+    /// `sign[r] sign[k]` at `(r, k)`: the signs of `P M Pᵀ`.
+    congruence_sign: Matrix3<f64>,
     /// The matrix itself.
     matrix: Matrix3<f64>,
 }
@@ -101,6 +103,7 @@ impl SignedPermutation {
             rows: Order::of(col),
             columns: Order::of(row_of),
             column_sign: row_of.map(|r| sign[r]),
+            congruence_sign: Matrix3::from_fn(|r, k| sign[r] * sign[k]),
             matrix: Matrix3::from_fn(|r, c| if col[r] == c { sign[r] } else { 0.0 }),
         })
     }
@@ -115,6 +118,16 @@ impl SignedPermutation {
     fn apply(&self, v: &Vector3<f64>) -> Vector3<f64> {
         let [a, b, c] = self.rows.pick([v.x, v.y, v.z]);
         Vector3::new(self.sign[0] * a, self.sign[1] * b, self.sign[2] * c)
+    }
+
+    /// `P M Pᵀ`: entry `(r, k)` is `sign[r] sign[k] M[col[r], col[k]]` (moves and signs).
+    #[inline(always)]
+    fn congruence(&self, m: &Matrix3<f64>) -> Matrix3<f64> {
+        let picked = self.rows.pick(columns(m)).map(|v| {
+            let [a, b, c] = self.rows.pick([v.x, v.y, v.z]);
+            Vector3::new(a, b, c)
+        });
+        Matrix3::from_columns(&picked).component_mul(&self.congruence_sign)
     }
 
     /// `A P R_z(q)` with `(c, s) = (cos q, sin q)`: column `k` of `A P` is `column_sign[k]`
@@ -135,6 +148,24 @@ fn rotate_z(c: f64, s: f64, v: &Vector3<f64>) -> Vector3<f64> {
     Vector3::new(c * v.x - s * v.y, s * v.x + c * v.y, v.z)
 }
 
+/// `R_z(q) S R_z(q)ᵀ` for a symmetric `S` (an inertia about a point), from its upper
+/// triangle: the `z` row and column turn like a vector, `S_zz` stays, and the `xy` block
+/// `[[a d]; [d b]]` becomes `a' = c²a - 2cs d + s²b`, `b' = a + b - a'` (the trace stays),
+/// `d' = cs (a - b) + (c² - s²) d`.
+#[inline(always)]
+fn rotate_z_symmetric(c: f64, s: f64, m: &Matrix3<f64>) -> Matrix3<f64> {
+    let (a, b, d) = (m[(0, 0)], m[(1, 1)], m[(0, 1)]);
+    let (e, f) = (m[(0, 2)], m[(1, 2)]);
+    let (cc, ss, cs) = (c * c, s * s, c * s);
+    let two_cs_d = 2.0 * cs * d;
+    let xx = cc * a - two_cs_d + ss * b;
+    let yy = (a + b) - xx;
+    let xy = cs * (a - b) + (cc - ss) * d;
+    let xz = c * e - s * f;
+    let yz = s * e + c * f;
+    Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, m[(2, 2)])
+}
+
 /// `A R_z(q)`: columns `(c a₀ + s a₁, c a₁ - s a₀, a₂)`.
 #[inline(always)]
 fn right_rotate_z(c: f64, s: f64, [a0, a1, a2]: [Vector3<f64>; 3]) -> Matrix3<f64> {
@@ -152,6 +183,9 @@ fn columns(a: &Matrix3<f64>) -> [Vector3<f64>; 3] {
 }
 
 /// The constant part of a joint, chosen once per model: the factored form when it applies.
+// The workspace holds one per joint and every operation matches on it: a boxed permutation
+// would add a load to each of them for bytes nobody needs.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) enum JointFrame {
     /// Turns about its own z axis; placement `(P, p)` with `P` a signed permutation.
@@ -176,30 +210,33 @@ impl JointFrame {
         }
     }
 
-    /// The pose of the joint's body in its parent at angle `q` (rad), dense, and
-    /// `(cos q, sin q)` for the factored operations (unused by a general joint).
+    /// Whether the joint's operations need its dense pose ([`JointFrame::dense_pose`]):
+    /// only a joint without the factored form does.
+    #[inline(always)]
+    pub(crate) fn needs_dense_pose(&self) -> bool {
+        matches!(self, JointFrame::General)
+    }
+
+    /// The pose of the joint's body in its parent, dense, from `(cos q, sin q)`:
+    /// `(P R(axis, q), p)`.
     #[inline]
-    pub(crate) fn at(&self, joint: &JointModel, q: f64) -> (Placement, (f64, f64)) {
+    pub(crate) fn dense_pose(&self, joint: &JointModel, (c, s): (f64, f64)) -> Placement {
         match self {
             JointFrame::Twist {
                 permutation,
                 translation,
-            } => {
-                let (s, c) = super::sincos::sin_cos(q);
-                let rotation = right_rotate_z(c, s, columns(&permutation.to_matrix()));
-                (Placement::new(rotation, *translation), (c, s))
-            }
+            } => Placement::new(
+                right_rotate_z(c, s, columns(&permutation.to_matrix())),
+                *translation,
+            ),
             JointFrame::General => {
                 let rotation = if joint.axis == Vector3::z() {
-                    let (s, c) = super::sincos::sin_cos(q);
                     right_rotate_z(c, s, columns(&joint.placement.rotation))
                 } else {
-                    joint.placement.rotation * crate::model::rotation_about_axis(&joint.axis, q)
+                    joint.placement.rotation
+                        * crate::model::rotation_about_axis_cos_sin(&joint.axis, c, s)
                 };
-                (
-                    Placement::new(rotation, joint.placement.translation),
-                    (1.0, 0.0),
-                )
+                Placement::new(rotation, joint.placement.translation)
             }
         }
     }
@@ -284,6 +321,29 @@ impl<'a> JointTransform<'a> {
         }
     }
 
+    /// An inertia from the child's coordinates to the parent's (`Xᵀ I X`):
+    /// `(R h, R Ī Rᵀ)` shifted by `p` ([`Inertia::shifted`]), with
+    /// `R Ī Rᵀ = P (R_z Ī R_zᵀ) Pᵀ` when factored (no 3x3 product).
+    #[inline(always)]
+    pub(crate) fn inertia_to_parent(&self, inertia: &Inertia) -> Inertia {
+        match self.frame {
+            JointFrame::Twist {
+                permutation,
+                translation,
+            } => Inertia {
+                mass: inertia.mass,
+                h: permutation.apply(&rotate_z(self.c, self.s, &inertia.h)),
+                i_origin: permutation.congruence(&rotate_z_symmetric(
+                    self.c,
+                    self.s,
+                    &inertia.i_origin,
+                )),
+            }
+            .shifted(translation),
+            JointFrame::General => inertia.to_parent(self.dense),
+        }
+    }
+
     /// The child's pose in the world from its parent's: `⁰T_i = ⁰T_{i-1} X_i`, with
     /// `⁰R_i = (⁰R_{i-1} P) R_z(q)` when factored.
     #[inline(always)]
@@ -336,8 +396,9 @@ mod tests {
         let joint = twisted_joint([half_pi, 0.0, -half_pi]);
         let frame = JointFrame::of(&joint);
         assert!(matches!(frame, JointFrame::Twist { .. }));
-        let q = 0.7;
-        let (placement, cos_sin) = frame.at(&joint, q);
+        let q: f64 = 0.7;
+        let cos_sin = (q.cos(), q.sin());
+        let placement = frame.dense_pose(&joint, cos_sin);
         let x = JointTransform::new(&frame, cos_sin, &placement);
         let dense = Placement::new(
             joint.placement.rotation * rotation_about_axis(&Vector3::z(), q),
@@ -356,6 +417,9 @@ mod tests {
             &Matrix3::new(0.3, 0.01, -0.02, 0.01, 0.2, 0.03, -0.02, 0.03, 0.1),
         );
         let axis = Motion::new(Vector3::z(), Vector3::zeros());
+        let (ja, jb) = (x.inertia_to_parent(&inertia), inertia.to_parent(&dense));
+        assert!((ja.i_origin - jb.i_origin).amax() < 1e-15 && (ja.h - jb.h).amax() < 1e-15);
+        assert_eq!(ja.mass, jb.mass);
         let (ia, ib) = (x.inertia_times_axis(&inertia, &axis), inertia * axis);
         assert_eq!((ia.ang, ia.lin), (ib.ang, ib.lin));
         assert_eq!(x.axis_dot(&axis, &f), axis.dot(&f));

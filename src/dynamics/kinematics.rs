@@ -2,19 +2,42 @@
 
 use nalgebra::Matrix4;
 
-use super::{JointVector, Workspace};
+use super::{sincos, JointVector, Workspace};
 use crate::model::{Placement, RobotModel};
 
-/// Updates the pose of each body in its parent: `X_i = P_i R(axis_i, q_i)`, factored
-/// (`joint_transform::JointTransform`) and dense.
+/// Updates `(cos q_i, sin q_i)` of every joint ([`sincos::sin_cos_each`]) and the dense
+/// pose in its parent (`X_i = P_i R(axis_i, q_i)`) of each joint without the factored form
+/// (`joint_transform::JointTransform`), which is all that the factored operations read.
+#[inline]
+pub(crate) fn update_joint_angles<const N: usize>(
+    model: &RobotModel<N>,
+    ws: &mut Workspace<N>,
+    q: &JointVector<N>,
+) {
+    let sin_cos = sincos::sin_cos_each(&q.data.0[0]);
+    for i in 0..N {
+        let (s, c) = sin_cos[i];
+        ws.joint_cos_sin[i] = (c, s);
+        if ws.joint_frame[i].needs_dense_pose() {
+            ws.parent_to_body[i] = ws.joint_frame[i].dense_pose(&model.joints[i], (c, s));
+        }
+    }
+}
+
+/// [`update_joint_angles`] and the dense pose of every body in its parent, factored joints
+/// too (for the algorithms that transform by the dense pose).
 #[inline]
 pub(crate) fn update_joint_transforms<const N: usize>(
     model: &RobotModel<N>,
     ws: &mut Workspace<N>,
     q: &JointVector<N>,
 ) {
+    update_joint_angles(model, ws, q);
     for i in 0..N {
-        (ws.parent_to_body[i], ws.joint_cos_sin[i]) = ws.joint_frame[i].at(&model.joints[i], q[i]);
+        if !ws.joint_frame[i].needs_dense_pose() {
+            ws.parent_to_body[i] =
+                ws.joint_frame[i].dense_pose(&model.joints[i], ws.joint_cos_sin[i]);
+        }
     }
 }
 
@@ -26,19 +49,16 @@ pub fn forward_kinematics<const N: usize>(
     ws: &mut Workspace<N>,
     q: &JointVector<N>,
 ) {
-    update_joint_transforms(model, ws, q);
-    update_world_poses(ws);
+    update_joint_angles(model, ws, q);
+    update_world_poses(model, ws);
 }
 
-/// Chains the parent-relative poses into base-frame poses.
+/// Chains the joint transforms into base-frame poses (after [`update_joint_angles`]).
 #[inline]
-pub(crate) fn update_world_poses<const N: usize>(ws: &mut Workspace<N>) {
-    for i in 0..N {
-        ws.body_to_world[i] = if i == 0 {
-            ws.parent_to_body[0]
-        } else {
-            joint!(ws, i).child_pose(&ws.body_to_world[i - 1])
-        };
+pub(crate) fn update_world_poses<const N: usize>(model: &RobotModel<N>, ws: &mut Workspace<N>) {
+    ws.body_to_world[0] = ws.joint_frame[0].dense_pose(&model.joints[0], ws.joint_cos_sin[0]);
+    for i in 1..N {
+        ws.body_to_world[i] = joint!(ws, i).child_pose(&ws.body_to_world[i - 1]);
     }
 }
 

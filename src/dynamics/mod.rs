@@ -66,7 +66,9 @@ pub struct Workspace<const N: usize> {
     pub(crate) joint_frame: [JointFrame; N],
     /// `(cos q_i, sin q_i)` for the last `q` (the factored joints' transforms).
     pub(crate) joint_cos_sin: [(f64, f64); N],
-    /// Pose of body `i` in body `i-1` (or the base) for the last `q`.
+    /// Pose of body `i` in body `i-1` (or the base) for the last `q`, dense. Forward
+    /// kinematics and CRBA fill it only for the joints without the factored form
+    /// (`kinematics::update_joint_angles`); the algorithms that transform by it fill all.
     pub(crate) parent_to_body: [Placement; N],
     /// Pose of body `i` in the base frame for the last `q`.
     pub(crate) body_to_world: [Placement; N],

@@ -1,6 +1,7 @@
-//! `(sin x, cos x)` of a joint angle by one short path for every angle below `1e5` rad (no
-//! table, no multi-precision reduction): glibc's `sincos` costs about 80 instructions, a sixth
-//! to a third of forward kinematics and `g(q)`; this one about 35.
+//! `(sin x, cos x)` of a model's joint angles by one short path for every angle below `1e5`
+//! rad (no table, no multi-precision reduction, no branch), all the angles in one pass, two
+//! at a time in vector registers: callgrind counts 260 instructions for the IRB 120's six
+//! (516 one at a time with branches on the quadrant; glibc's `sincos` about 80 per angle).
 //!
 //! Cody-Waite reduction `r = x - k π/2` with `k = round(x · 2/π)` and `π/2` in three parts (the
 //! first two with 33 significant bits, so `k · part` is exact for `|k| < 2²⁰`), then Taylor
@@ -49,33 +50,61 @@ fn horner<const K: usize>(coefficients: &[f64; K], z: f64) -> f64 {
     coefficients.iter().rev().fold(0.0, |acc, &c| acc * z + c)
 }
 
-/// `(sin x, cos x)` for `x` in radians.
+/// `(sin x_i, cos x_i)` for each of `x` (radians): one branch-free pass over all of them
+/// (the compiler runs it two angles at a time in vector registers; an array of one is the
+/// scalar function, with the same values), then the standard library for any large or
+/// non-finite one.
 #[inline]
-pub fn sin_cos(x: f64) -> (f64, f64) {
-    // NaN fails the magnitude comparison, hence its own test: it takes the standard
-    // library's path too.
-    if x.abs() >= LARGE || x.is_nan() {
-        return x.sin_cos();
+pub fn sin_cos_each<const N: usize>(x: &[f64; N]) -> [(f64, f64); N] {
+    let mut out = [(0.0, 1.0); N];
+    for (o, &xi) in out.iter_mut().zip(x) {
+        *o = reduced_sin_cos(xi);
     }
-    let k = (x * std::f64::consts::FRAC_2_PI + ROUNDING) - ROUNDING;
+    if x.iter().any(|&xi| needs_the_standard_library(xi)) {
+        for (o, &xi) in out.iter_mut().zip(x) {
+            if needs_the_standard_library(xi) {
+                *o = xi.sin_cos();
+            }
+        }
+    }
+    out
+}
+
+/// Angles this module leaves to the standard library: `|x| ≥ 1e5` and NaN (which fails the
+/// magnitude comparison, hence its own test).
+#[inline(always)]
+fn needs_the_standard_library(x: f64) -> bool {
+    x.abs() >= LARGE || x.is_nan()
+}
+
+/// The reduction and polynomials for `|x| < 1e5`, without a branch: the quadrant
+/// `k mod 4` is the two low bits of `x · 2/π + 1.5 · 2⁵²` (whose last place is 1), odd
+/// quadrants swap `sin` and `cos` by a bit mask, and the signs are flipped by XOR.
+#[inline(always)]
+fn reduced_sin_cos(x: f64) -> (f64, f64) {
+    let shifted = x * std::f64::consts::FRAC_2_PI + ROUNDING;
+    let k = shifted - ROUNDING;
     let r = ((x - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
     let z = r * r;
-    let sin_r = r + r * z * horner(&SIN, z);
-    let cos_r = 1.0 - 0.5 * z + z * z * horner(&COS, z);
-    let quadrant = k as i64;
-    let (s, c) = if quadrant & 1 == 0 {
-        (sin_r, cos_r)
-    } else {
-        (cos_r, sin_r)
-    };
-    let s = if quadrant & 2 == 0 { s } else { -s };
-    let c = if (quadrant + 1) & 2 == 0 { c } else { -c };
-    (s, c)
+    let sin_r = (r + r * z * horner(&SIN, z)).to_bits();
+    let cos_r = (1.0 - 0.5 * z + z * z * horner(&COS, z)).to_bits();
+    let quadrant = shifted.to_bits();
+    let swap = 0u64.wrapping_sub(quadrant & 1);
+    let s = (sin_r & !swap) | (cos_r & swap);
+    let c = (cos_r & !swap) | (sin_r & swap);
+    let s_sign = (quadrant & 2) << 62;
+    let c_sign = (quadrant.wrapping_add(1) & 2) << 62;
+    (f64::from_bits(s ^ s_sign), f64::from_bits(c ^ c_sign))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// One angle alone.
+    fn sin_cos(x: f64) -> (f64, f64) {
+        sin_cos_each(&[x])[0]
+    }
     use crate::rng::Rng;
 
     /// `|a - b|` in units of the last place of `b` (with a floor at the spacing near 1e-300).
@@ -122,6 +151,22 @@ mod tests {
             assert_close(x);
         }
         assert_eq!(sin_cos(0.0), (0.0, 1.0));
+    }
+
+    #[test]
+    fn each_angle_of_an_array_gets_the_bits_it_gets_alone() {
+        let mut rng = Rng::new(11);
+        for round in 0..20_000 {
+            let mut x: [f64; 7] = std::array::from_fn(|_| rng.uniform(-50.0, 50.0));
+            if round % 100 == 0 {
+                x[round / 100 % 7] = [1e6, f64::NAN, f64::INFINITY, -3.0e5][round / 700 % 4];
+            }
+            for (&xi, (s, c)) in x.iter().zip(sin_cos_each(&x)) {
+                let (s_ref, c_ref) = sin_cos(xi);
+                assert_eq!(s.to_bits(), s_ref.to_bits(), "sin {xi}");
+                assert_eq!(c.to_bits(), c_ref.to_bits(), "cos {xi}");
+            }
+        }
     }
 
     #[test]

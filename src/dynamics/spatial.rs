@@ -217,26 +217,36 @@ impl Inertia {
         }
     }
 
-    /// The same inertia expressed in the parent frame of `x` (`Xᵀ I X`): `h' = R h + m p`,
-    /// `Ī' = R Ī Rᵀ - [p]x[Rh]x - [Rh + m p]x [p]x`
-    /// `   = R Ī Rᵀ + (2 p·Rh + m |p|²) 1 - Rh pᵀ - p (Rh)ᵀ - m p pᵀ`.
+    /// The same inertia expressed in the parent frame of `x` (`Xᵀ I X`): rotated by `R`
+    /// (`Rh`, `R Ī Rᵀ`), then [`shifted`](Inertia::shifted) by `p`.
     #[inline]
     pub fn to_parent(&self, x: &Placement) -> Inertia {
-        let p = &x.translation;
-        let rh = x.rotation * self.h;
+        Inertia {
+            mass: self.mass,
+            h: x.rotation * self.h,
+            i_origin: x.rotation * self.i_origin * x.rotation.transpose(),
+        }
+        .shifted(&x.translation)
+    }
+
+    /// The same inertia about the point `-p` (m) of its frame, i.e. in a frame with the same
+    /// axes whose origin sees this one's at `p`: `h' = h + m p`,
+    /// `Ī' = Ī - [p]x[h]x - [h + m p]x [p]x`
+    /// `   = Ī + (2 p·h + m |p|²) 1 - h pᵀ - p hᵀ - m p pᵀ`.
+    #[inline]
+    pub fn shifted(&self, p: &Vector3<f64>) -> Inertia {
         let mp = p * self.mass;
-        let k = rh + mp * 0.5;
-        // -(Rh pᵀ + p Rhᵀ + m p pᵀ) = -(k pᵀ + p kᵀ) with k = Rh + m p / 2.
+        let k = self.h + mp * 0.5;
+        // -(h pᵀ + p hᵀ + m p pᵀ) = -(k pᵀ + p kᵀ) with k = h + m p / 2.
         let outer = k * p.transpose();
-        let mut i_origin =
-            x.rotation * self.i_origin * x.rotation.transpose() - outer - outer.transpose();
-        let diagonal = 2.0 * p.dot(&rh) + self.mass * p.norm_squared();
+        let mut i_origin = self.i_origin - outer - outer.transpose();
+        let diagonal = 2.0 * p.dot(&self.h) + self.mass * p.norm_squared();
         i_origin[(0, 0)] += diagonal;
         i_origin[(1, 1)] += diagonal;
         i_origin[(2, 2)] += diagonal;
         Inertia {
             mass: self.mass,
-            h: rh + mp,
+            h: self.h + mp,
             i_origin,
         }
     }

@@ -8,7 +8,7 @@
 
 mod placement;
 
-pub use placement::{rotation_about_axis, Placement};
+pub use placement::{rotation_about_axis, rotation_about_axis_cos_sin, Placement};
 
 use nalgebra::{Matrix3, Vector3};
 

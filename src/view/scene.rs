@@ -10,7 +10,8 @@ use foxglove::messages::{
 };
 use nalgebra::{Rotation3, UnitQuaternion};
 
-use crate::dynamics::{forward_kinematics, JointVector, Workspace};
+use crate::dynamics::kinematics::update_joint_transforms;
+use crate::dynamics::{JointVector, Workspace};
 use crate::model::{Placement, RobotModel};
 
 /// The root frame of the tree.
@@ -96,7 +97,7 @@ impl<const N: usize> ArmFrames<N> {
     /// The tree at joint positions `q` (rad): `base -> link1 -> ... -> linkN -> tool`, each
     /// the child's pose in its parent, `X_i = P_i R(axis_i, q_i)`.
     pub fn transforms(&mut self, t_ns: u64, q: &JointVector<N>) -> FrameTransforms {
-        forward_kinematics(&self.model, &mut self.ws, q);
+        update_joint_transforms(&self.model, &mut self.ws, q);
         let stamp = timestamp(t_ns);
         let mut transforms = Vec::with_capacity(N + 1);
         for i in 0..N {
@@ -324,7 +325,7 @@ mod tests {
                 );
         }
         let mut ws = Workspace::new(&model);
-        forward_kinematics(&model, &mut ws, &q());
+        crate::dynamics::forward_kinematics(&model, &mut ws, &q());
         let expected = flange_pose(&model, &ws);
         assert!(
             (pose.to_homogeneous() - expected).abs().max() < 1e-12,
