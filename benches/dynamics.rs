@@ -71,7 +71,13 @@ fn functions<const N: usize>() -> Vec<Timed<N>> {
             let [q, ..] = f.state();
             black_box(dynamics::gravity(&f.model, &mut f.ws, &q));
         }),
+        // Every body's pose in the base frame: what Pinocchio's forwardKinematics computes.
         ("forward_kinematics", |f| {
+            let [q, ..] = f.state();
+            dynamics::forward_kinematics(&f.model, &mut f.ws, &q);
+            black_box(f.ws.body_pose(N - 1));
+        }),
+        ("flange_pose", |f| {
             let [q, ..] = f.state();
             dynamics::forward_kinematics(&f.model, &mut f.ws, &q);
             black_box(dynamics::flange_pose(&f.model, &f.ws));

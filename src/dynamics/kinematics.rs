@@ -2,6 +2,7 @@
 
 use nalgebra::Matrix4;
 
+use super::joint_transform::JointFrame;
 use super::{sincos, JointVector, Workspace};
 use crate::model::{Placement, RobotModel};
 
@@ -14,14 +15,7 @@ pub(crate) fn update_joint_angles<const N: usize>(
     ws: &mut Workspace<N>,
     q: &JointVector<N>,
 ) {
-    let sin_cos = sincos::sin_cos_each(&q.data.0[0]);
-    for i in 0..N {
-        let (s, c) = sin_cos[i];
-        ws.joint_cos_sin[i] = (c, s);
-        if ws.joint_frame[i].needs_dense_pose() {
-            ws.parent_to_body[i] = ws.joint_frame[i].dense_pose(&model.joints[i], (c, s));
-        }
-    }
+    update(model, ws, q, JointFrame::needs_dense_pose);
 }
 
 /// [`update_joint_angles`] and the dense pose of every body in its parent, factored joints
@@ -32,11 +26,23 @@ pub(crate) fn update_joint_transforms<const N: usize>(
     ws: &mut Workspace<N>,
     q: &JointVector<N>,
 ) {
-    update_joint_angles(model, ws, q);
+    update(model, ws, q, |_| true);
+}
+
+/// Every joint's `(cos q_i, sin q_i)`, and the dense pose of the joints that `dense` picks.
+#[inline(always)]
+fn update<const N: usize>(
+    model: &RobotModel<N>,
+    ws: &mut Workspace<N>,
+    q: &JointVector<N>,
+    dense: impl Fn(&JointFrame) -> bool,
+) {
+    let sin_cos = sincos::sin_cos_each(&q.data.0[0]);
     for i in 0..N {
-        if !ws.joint_frame[i].needs_dense_pose() {
-            ws.parent_to_body[i] =
-                ws.joint_frame[i].dense_pose(&model.joints[i], ws.joint_cos_sin[i]);
+        let (s, c) = sin_cos[i];
+        ws.joint_cos_sin[i] = (c, s);
+        if dense(&ws.joint_frame[i]) {
+            ws.parent_to_body[i] = ws.joint_frame[i].dense_pose(&model.joints[i], (c, s));
         }
     }
 }

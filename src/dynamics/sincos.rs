@@ -1,7 +1,7 @@
 //! `(sin x, cos x)` of a model's joint angles by one short path for every angle below `1e5`
-//! rad (no table, no multi-precision reduction, no branch), all the angles in one pass, two
-//! at a time in vector registers: callgrind counts 260 instructions for the IRB 120's six
-//! (516 one at a time with branches on the quadrant; glibc's `sincos` about 80 per angle).
+//! rad (no table, no multi-precision reduction, no branch), two angles at a time in the two
+//! lanes of a vector register: glibc's `sincos` takes about 80 instructions per angle, one at
+//! a time, a sixth to a third of forward kinematics and `g(q)`.
 //!
 //! Cody-Waite reduction `r = x - k π/2` with `k = round(x · 2/π)` and `π/2` in three parts (the
 //! first two with 33 significant bits, so `k · part` is exact for `|k| < 2²⁰`), then Taylor
@@ -50,15 +50,17 @@ fn horner<const K: usize>(coefficients: &[f64; K], z: f64) -> f64 {
     coefficients.iter().rev().fold(0.0, |acc, &c| acc * z + c)
 }
 
-/// `(sin x_i, cos x_i)` for each of `x` (radians): one branch-free pass over all of them
-/// (the compiler runs it two angles at a time in vector registers; an array of one is the
-/// scalar function, with the same values), then the standard library for any large or
-/// non-finite one.
+/// `(sin x_i, cos x_i)` for each of `x` (radians): two at a time through the same
+/// branch-free steps ([`reduced_pair`]: both in one vector register on x86-64; the last of an
+/// odd count alone), then the standard library for any large or non-finite one.
 #[inline]
 pub fn sin_cos_each<const N: usize>(x: &[f64; N]) -> [(f64, f64); N] {
     let mut out = [(0.0, 1.0); N];
-    for (o, &xi) in out.iter_mut().zip(x) {
-        *o = reduced_sin_cos(xi);
+    for k in (0..N - N % 2).step_by(2) {
+        [out[k], out[k + 1]] = reduced_pair(x[k], x[k + 1]);
+    }
+    if N % 2 == 1 {
+        out[N - 1] = reduced_sin_cos(x[N - 1]);
     }
     if x.iter().any(|&xi| needs_the_standard_library(xi)) {
         for (o, &xi) in out.iter_mut().zip(x) {
@@ -97,6 +99,58 @@ fn reduced_sin_cos(x: f64) -> (f64, f64) {
     (f64::from_bits(s ^ s_sign), f64::from_bits(c ^ c_sign))
 }
 
+/// [`reduced_sin_cos`] of `a` and of `b` in the two lanes of SSE2 registers (x86-64's
+/// baseline): the same operations in the same order, so the same bits.
+#[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+#[inline(always)]
+fn reduced_pair(a: f64, b: f64) -> [(f64, f64); 2] {
+    use std::arch::x86_64::*;
+    // SAFETY: these intrinsics need SSE2 only, which every x86-64 target has (checked by
+    // the cfg above); none of them touches memory.
+    unsafe {
+        let splat = _mm_set1_pd;
+        let x = _mm_set_pd(b, a);
+        let shifted = _mm_add_pd(
+            _mm_mul_pd(x, splat(std::f64::consts::FRAC_2_PI)),
+            splat(ROUNDING),
+        );
+        let k = _mm_sub_pd(shifted, splat(ROUNDING));
+        let r = _mm_sub_pd(x, _mm_mul_pd(k, splat(PIO2_1)));
+        let r = _mm_sub_pd(r, _mm_mul_pd(k, splat(PIO2_2)));
+        let r = _mm_sub_pd(r, _mm_mul_pd(k, splat(PIO2_3)));
+        let z = _mm_mul_pd(r, r);
+        let horner = |coefficients: &[f64]| {
+            coefficients.iter().rev().fold(splat(0.0), |acc, &c| {
+                _mm_add_pd(_mm_mul_pd(acc, z), splat(c))
+            })
+        };
+        let sin_r = _mm_add_pd(r, _mm_mul_pd(_mm_mul_pd(r, z), horner(&SIN)));
+        let cos_r = _mm_add_pd(
+            _mm_sub_pd(splat(1.0), _mm_mul_pd(splat(0.5), z)),
+            _mm_mul_pd(_mm_mul_pd(z, z), horner(&COS)),
+        );
+        let (sin_r, cos_r) = (_mm_castpd_si128(sin_r), _mm_castpd_si128(cos_r));
+        let quadrant = _mm_castpd_si128(shifted);
+        let (one, two) = (_mm_set1_epi64x(1), _mm_set1_epi64x(2));
+        let swap = _mm_sub_epi64(_mm_setzero_si128(), _mm_and_si128(quadrant, one));
+        let s = _mm_or_si128(_mm_andnot_si128(swap, sin_r), _mm_and_si128(swap, cos_r));
+        let c = _mm_or_si128(_mm_andnot_si128(swap, cos_r), _mm_and_si128(swap, sin_r));
+        let s_sign = _mm_slli_epi64::<62>(_mm_and_si128(quadrant, two));
+        let c_sign = _mm_slli_epi64::<62>(_mm_and_si128(_mm_add_epi64(quadrant, one), two));
+        let s = _mm_castsi128_pd(_mm_xor_si128(s, s_sign));
+        let c = _mm_castsi128_pd(_mm_xor_si128(c, c_sign));
+        let high = |v| _mm_cvtsd_f64(_mm_unpackhi_pd(v, v));
+        [(_mm_cvtsd_f64(s), _mm_cvtsd_f64(c)), (high(s), high(c))]
+    }
+}
+
+/// [`reduced_sin_cos`] of `a` and of `b`.
+#[cfg(not(all(target_arch = "x86_64", target_feature = "sse2")))]
+#[inline(always)]
+fn reduced_pair(a: f64, b: f64) -> [(f64, f64); 2] {
+    [reduced_sin_cos(a), reduced_sin_cos(b)]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -104,6 +158,15 @@ mod tests {
     /// One angle alone.
     fn sin_cos(x: f64) -> (f64, f64) {
         sin_cos_each(&[x])[0]
+    }
+
+    /// The scalar steps, one angle at a time.
+    fn scalar(x: f64) -> (f64, f64) {
+        if needs_the_standard_library(x) {
+            x.sin_cos()
+        } else {
+            reduced_sin_cos(x)
+        }
     }
     use crate::rng::Rng;
 
@@ -154,7 +217,7 @@ mod tests {
     }
 
     #[test]
-    fn each_angle_of_an_array_gets_the_bits_it_gets_alone() {
+    fn the_paired_steps_give_the_scalar_steps_bits() {
         let mut rng = Rng::new(11);
         for round in 0..20_000 {
             let mut x: [f64; 7] = std::array::from_fn(|_| rng.uniform(-50.0, 50.0));
@@ -162,7 +225,7 @@ mod tests {
                 x[round / 100 % 7] = [1e6, f64::NAN, f64::INFINITY, -3.0e5][round / 700 % 4];
             }
             for (&xi, (s, c)) in x.iter().zip(sin_cos_each(&x)) {
-                let (s_ref, c_ref) = sin_cos(xi);
+                let (s_ref, c_ref) = scalar(xi);
                 assert_eq!(s.to_bits(), s_ref.to_bits(), "sin {xi}");
                 assert_eq!(c.to_bits(), c_ref.to_bits(), "cos {xi}");
             }
