@@ -253,7 +253,8 @@ pub(crate) struct JointTransform<'a> {
 }
 
 impl<'a> JointTransform<'a> {
-    /// From the joint's frame, its `(cos q, sin q)` and its dense pose (see [`JointFrame::at`]).
+    /// From the joint's frame, its `(cos q, sin q)` and its dense pose
+    /// ([`JointFrame::dense_pose`]).
     #[inline(always)]
     pub(crate) fn new(frame: &'a JointFrame, (c, s): (f64, f64), dense: &'a Placement) -> Self {
         JointTransform { frame, c, s, dense }

@@ -100,6 +100,7 @@ pub fn rotation_about_axis(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
 }
 
 /// [`rotation_about_axis`] from the angle's `(cos, sin)`: `1 + s [a]x + (1 - c) [a]x²`.
+#[inline]
 pub fn rotation_about_axis_cos_sin(axis: &Vector3<f64>, c: f64, s: f64) -> Matrix3<f64> {
     let k = axis.cross_matrix();
     Matrix3::identity() + k * s + k * k * (1.0 - c)
