@@ -240,6 +240,19 @@ fn eval_accepts_a_plain_array_with_defaults() {
     let t = &results[0]["T06"];
     assert!((t[0][3].as_f64().unwrap() - 0.374).abs() < 1e-12);
     assert!((t[2][3].as_f64().unwrap() - 0.630).abs() < 1e-12);
-    // qdd = tau = 0 by default: rnea gives g.
-    assert_eq!(results[0]["rnea_tau"], results[0]["g"]);
+    // qdd = tau = 0 by default: rnea gives g (to rounding: g has an algorithm of its own).
+    let numbers = |key: &str| -> Vec<f64> {
+        let v = results[0][key]
+            .as_array()
+            .unwrap_or_else(|| panic!("{key} is an array"));
+        v.iter().map(|x| x.as_f64().unwrap()).collect()
+    };
+    let (rnea_tau, g) = (numbers("rnea_tau"), numbers("g"));
+    assert_eq!(rnea_tau.len(), 6);
+    for (a, b) in rnea_tau.iter().zip(&g) {
+        assert!(
+            (a - b).abs() <= 1e-12 * (1.0 + b.abs()),
+            "rnea {a} vs g {b}"
+        );
+    }
 }

@@ -20,14 +20,11 @@ pub fn crba<const N: usize>(
 ) -> JointMatrix<N> {
     update_joint_angles(model, ws, q);
     let mut m = JointMatrix::<N>::zeros();
+    let mut composite = ws.body_inertia[N - 1];
     for j in (0..N).rev() {
-        let composite = if j + 1 < N {
-            let moved = joint!(ws, j + 1).inertia_to_parent(&ws.composite[j + 1]);
-            ws.body_inertia[j] + moved
-        } else {
-            ws.body_inertia[j]
-        };
-        ws.composite[j] = composite;
+        if j + 1 < N {
+            composite = ws.body_inertia[j] + joint!(ws, j + 1).inertia_to_parent(&composite);
+        }
         let x = joint!(ws, j);
         ws.force[j] = x.inertia_times_axis(&composite, &ws.axis[j]);
         m[(j, j)] = x.axis_dot(&ws.axis[j], &ws.force[j]) + model.joints[j].armature;

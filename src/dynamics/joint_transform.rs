@@ -2,14 +2,17 @@
 //! the joint turns about its own z axis and its placement rotation `P_i` is a signed
 //! permutation (the ±90° twists of D-H tables and URDF `rpy`, the common case): then
 //! rotating a vector costs four products instead of nine (`P_i` only moves and negates
-//! entries), a child's world pose twelve instead of twenty-seven, and the joint axis is
-//! `e_z`, so `s · f` and `I s` pick entries instead of multiplying. Used by CRBA (the column
-//! forces), forward kinematics and ABA (the axis); products of 3x3 blocks stay dense, where
-//! nalgebra's code beat the factored form (measured, benches/README.md).
+//! entries), a symmetric 3x3 block about fifteen instead of fifty-four, a child's world
+//! pose twelve instead of twenty-seven, and the joint axis is `e_z`, so `s · f` and `I s`
+//! pick entries instead of multiplying. Every recursive algorithm of this module (RNEA,
+//! CRBA, ABA, gravity, forward kinematics) moves its vectors, inertias and articulated
+//! inertias through it.
 
-use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
+use nalgebra::{Matrix3, Vector3};
 
+use super::articulated::ArticulatedInertia;
 use super::spatial::{Force, Inertia, Motion};
+use super::symmetric::Symmetric3;
 use crate::model::{JointModel, Placement};
 
 /// A placement rotation within this distance (per entry) of a signed permutation is taken
@@ -67,6 +70,9 @@ pub(crate) struct SignedPermutation {
     column_sign: [f64; 3],
     /// `sign[r] sign[k]` at `(r, k)`: the signs of `P M Pᵀ`.
     congruence_sign: Matrix3<f64>,
+    /// The signs of `P S Pᵀ`'s off-diagonal entries for a symmetric `S`, in
+    /// [`Symmetric3::off`]'s order: entry `t` is the product of the two other rows' signs.
+    off_diagonal_sign: Vector3<f64>,
     /// The matrix itself.
     matrix: Matrix3<f64>,
 }
@@ -104,6 +110,11 @@ impl SignedPermutation {
             columns: Order::of(row_of),
             column_sign: row_of.map(|r| sign[r]),
             congruence_sign: Matrix3::from_fn(|r, k| sign[r] * sign[k]),
+            off_diagonal_sign: Vector3::new(
+                sign[1] * sign[2],
+                sign[0] * sign[2],
+                sign[0] * sign[1],
+            ),
             matrix: Matrix3::from_fn(|r, c| if col[r] == c { sign[r] } else { 0.0 }),
         })
     }
@@ -120,6 +131,14 @@ impl SignedPermutation {
         Vector3::new(self.sign[0] * a, self.sign[1] * b, self.sign[2] * c)
     }
 
+    /// `Pᵀ w`: entry `k` is `column_sign[k] w[inverse[k]]`.
+    #[inline(always)]
+    fn apply_transpose(&self, w: &Vector3<f64>) -> Vector3<f64> {
+        let [a, b, c] = self.columns.pick([w.x, w.y, w.z]);
+        let [s0, s1, s2] = self.column_sign;
+        Vector3::new(s0 * a, s1 * b, s2 * c)
+    }
+
     /// `P M Pᵀ`: entry `(r, k)` is `sign[r] sign[k] M[col[r], col[k]]` (moves and signs).
     #[inline(always)]
     fn congruence(&self, m: &Matrix3<f64>) -> Matrix3<f64> {
@@ -128,6 +147,19 @@ impl SignedPermutation {
             Vector3::new(a, b, c)
         });
         Matrix3::from_columns(&picked).component_mul(&self.congruence_sign)
+    }
+
+    /// `P S Pᵀ` for a symmetric `S`: the diagonal moves (`S[col r, col r]`, no sign), and the
+    /// off-diagonal entry of the rows other than `t` is `S`'s of the rows other than
+    /// `col[t]`, signed ([`SignedPermutation::off_diagonal_sign`]).
+    #[inline(always)]
+    fn congruence_symmetric(&self, m: &Symmetric3) -> Symmetric3 {
+        let [a, b, c] = self.rows.pick([m.diagonal.x, m.diagonal.y, m.diagonal.z]);
+        let [d, e, f] = self.rows.pick([m.off.x, m.off.y, m.off.z]);
+        Symmetric3 {
+            diagonal: Vector3::new(a, b, c),
+            off: Vector3::new(d, e, f).component_mul(&self.off_diagonal_sign),
+        }
     }
 
     /// `A P R_z(q)` with `(c, s) = (cos q, sin q)`: column `k` of `A P` is `column_sign[k]`
@@ -148,22 +180,12 @@ fn rotate_z(c: f64, s: f64, v: &Vector3<f64>) -> Vector3<f64> {
     Vector3::new(c * v.x - s * v.y, s * v.x + c * v.y, v.z)
 }
 
-/// `R_z(q) S R_z(q)ᵀ` for a symmetric `S` (an inertia about a point), from its upper
-/// triangle: the `z` row and column turn like a vector, `S_zz` stays, and the `xy` block
-/// `[[a d]; [d b]]` becomes `a' = c²a - 2cs d + s²b`, `b' = a + b - a'` (the trace stays),
-/// `d' = cs (a - b) + (c² - s²) d`.
+/// `R_z(q) M R_z(q)ᵀ` for any 3x3 `M`: every column turns (`R_z M`), then columns 0 and 1
+/// mix (`· R_zᵀ`: `(c l₀ - s l₁, s l₀ + c l₁, l₂)`).
 #[inline(always)]
-fn rotate_z_symmetric(c: f64, s: f64, m: &Matrix3<f64>) -> Matrix3<f64> {
-    let (a, b, d) = (m[(0, 0)], m[(1, 1)], m[(0, 1)]);
-    let (e, f) = (m[(0, 2)], m[(1, 2)]);
-    let (cc, ss, cs) = (c * c, s * s, c * s);
-    let two_cs_d = 2.0 * cs * d;
-    let xx = cc * a - two_cs_d + ss * b;
-    let yy = (a + b) - xx;
-    let xy = cs * (a - b) + (cc - ss) * d;
-    let xz = c * e - s * f;
-    let yz = s * e + c * f;
-    Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, m[(2, 2)])
+fn rotate_z_congruence(c: f64, s: f64, m: &Matrix3<f64>) -> Matrix3<f64> {
+    let [l0, l1, l2] = columns(m).map(|v| rotate_z(c, s, &v));
+    Matrix3::from_columns(&[l0 * c - l1 * s, l0 * s + l1 * c, l2])
 }
 
 /// `A R_z(q)`: columns `(c a₀ + s a₁, c a₁ - s a₀, a₂)`.
@@ -270,22 +292,13 @@ impl<'a> JointTransform<'a> {
         }
     }
 
-    /// `s · v` for the joint's motion axis `s` and a 6-vector `v` (angular part first):
-    /// `v₂` when factored.
+    /// `I^A s` for the joint's motion axis `s`: [`ArticulatedInertia::times_angular_z`]
+    /// when factored.
     #[inline(always)]
-    pub(crate) fn axis_dot6(&self, axis: &Vector6<f64>, v: &Vector6<f64>) -> f64 {
+    pub(crate) fn articulated_times_axis(&self, ia: &ArticulatedInertia, axis: &Motion) -> Force {
         match self.frame {
-            JointFrame::Twist { .. } => v[2],
-            JointFrame::General => axis.dot(v),
-        }
-    }
-
-    /// `M s` for the joint's motion axis `s` and a 6x6 `M`: `M`'s column 2 when factored.
-    #[inline(always)]
-    pub(crate) fn times_axis6(&self, m: &Matrix6<f64>, axis: &Vector6<f64>) -> Vector6<f64> {
-        match self.frame {
-            JointFrame::Twist { .. } => m.column(2).into_owned(),
-            JointFrame::General => m * axis,
+            JointFrame::Twist { .. } => ia.times_angular_z(),
+            JointFrame::General => ia.times(axis),
         }
     }
 
@@ -295,10 +308,86 @@ impl<'a> JointTransform<'a> {
     pub(crate) fn inertia_times_axis(&self, inertia: &Inertia, axis: &Motion) -> Force {
         match self.frame {
             JointFrame::Twist { .. } => Force {
-                ang: inertia.i_origin.column(2).into_owned(),
+                ang: inertia.i_origin.column_z(),
                 lin: Vector3::new(-inertia.h.y, inertia.h.x, 0.0),
             },
             JointFrame::General => *inertia * *axis,
+        }
+    }
+
+    /// A free vector from child to parent coordinates: `R v`, `P R_z(q) v` when factored.
+    #[inline(always)]
+    pub(crate) fn vector_to_parent(&self, v: &Vector3<f64>) -> Vector3<f64> {
+        match self.frame {
+            JointFrame::Twist { permutation, .. } => {
+                permutation.apply(&rotate_z(self.c, self.s, v))
+            }
+            JointFrame::General => self.dense.rotation * v,
+        }
+    }
+
+    /// A free vector from parent to child coordinates: `Rᵀ v`, `R_z(q)ᵀ Pᵀ v` when factored.
+    #[inline(always)]
+    pub(crate) fn vector_to_child(&self, v: &Vector3<f64>) -> Vector3<f64> {
+        match self.frame {
+            JointFrame::Twist { permutation, .. } => {
+                rotate_z(self.c, -self.s, &permutation.apply_transpose(v))
+            }
+            JointFrame::General => self.dense.rotation.tr_mul(v),
+        }
+    }
+
+    /// The joint's origin in the parent's coordinates, `p` (m).
+    #[inline(always)]
+    pub(crate) fn translation(&self) -> &Vector3<f64> {
+        match self.frame {
+            JointFrame::Twist { translation, .. } => translation,
+            JointFrame::General => &self.dense.translation,
+        }
+    }
+
+    /// `R S Rᵀ` for a symmetric `S`: `P (R_z S R_zᵀ) Pᵀ` when factored
+    /// ([`Symmetric3::rotate_z`], then moves and signs).
+    #[inline(always)]
+    pub(crate) fn rotate_symmetric(&self, m: &Symmetric3) -> Symmetric3 {
+        match self.frame {
+            JointFrame::Twist { permutation, .. } => {
+                permutation.congruence_symmetric(&m.rotate_z(self.c, self.s))
+            }
+            JointFrame::General => Symmetric3::from_upper(
+                &(self.dense.rotation * m.to_matrix() * self.dense.rotation.transpose()),
+            ),
+        }
+    }
+
+    /// `R M Rᵀ` for any 3x3 `M`: `P (R_z M R_zᵀ) Pᵀ` when factored.
+    #[inline(always)]
+    pub(crate) fn rotate_matrix(&self, m: &Matrix3<f64>) -> Matrix3<f64> {
+        match self.frame {
+            JointFrame::Twist { permutation, .. } => {
+                permutation.congruence(&rotate_z_congruence(self.c, self.s, m))
+            }
+            JointFrame::General => self.dense.rotation * m * self.dense.rotation.transpose(),
+        }
+    }
+
+    /// Motion from parent to child coordinates (`X m`): `ω_i = Rᵀ ω`, `v_i = Rᵀ (v - p × ω)`,
+    /// with `Rᵀ v = R_zᵀ Pᵀ v` when factored.
+    #[inline(always)]
+    pub(crate) fn motion_to_child(&self, m: &Motion) -> Motion {
+        match self.frame {
+            JointFrame::Twist {
+                permutation,
+                translation,
+            } => {
+                let to_child =
+                    |v: &Vector3<f64>| rotate_z(self.c, -self.s, &permutation.apply_transpose(v));
+                Motion {
+                    ang: to_child(&m.ang),
+                    lin: to_child(&(m.lin - translation.cross(&m.ang))),
+                }
+            }
+            JointFrame::General => self.dense.motion_to_child(m),
         }
     }
 
@@ -334,11 +423,8 @@ impl<'a> JointTransform<'a> {
             } => Inertia {
                 mass: inertia.mass,
                 h: permutation.apply(&rotate_z(self.c, self.s, &inertia.h)),
-                i_origin: permutation.congruence(&rotate_z_symmetric(
-                    self.c,
-                    self.s,
-                    &inertia.i_origin,
-                )),
+                i_origin: permutation
+                    .congruence_symmetric(&inertia.i_origin.rotate_z(self.c, self.s)),
             }
             .shifted(translation),
             JointFrame::General => inertia.to_parent(self.dense),
@@ -363,11 +449,12 @@ impl<'a> JointTransform<'a> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::model::rotation_about_axis;
 
-    fn twisted_joint(rpy: [f64; 3]) -> JointModel {
+    /// A joint about its own z at `(0.1, -0.2, 0.3)`, turned by `rpy`.
+    pub(crate) fn twisted_joint(rpy: [f64; 3]) -> JointModel {
         JointModel {
             name: "j".into(),
             placement: Placement::from_xyz_rpy([0.1, -0.2, 0.3], rpy),
@@ -419,15 +506,21 @@ mod tests {
         );
         let axis = Motion::new(Vector3::z(), Vector3::zeros());
         let (ja, jb) = (x.inertia_to_parent(&inertia), inertia.to_parent(&dense));
-        assert!((ja.i_origin - jb.i_origin).amax() < 1e-15 && (ja.h - jb.h).amax() < 1e-15);
+        assert!((ja.i_origin - jb.i_origin).to_matrix().amax() < 1e-15);
+        assert!((ja.h - jb.h).amax() < 1e-15);
         assert_eq!(ja.mass, jb.mass);
         let (ia, ib) = (x.inertia_times_axis(&inertia, &axis), inertia * axis);
         assert_eq!((ia.ang, ia.lin), (ib.ang, ib.lin));
         assert_eq!(x.axis_dot(&axis, &f), axis.dot(&f));
-        let m6 = inertia.to_matrix();
-        let s6 = axis.to_vector();
-        assert_eq!(x.times_axis6(&m6, &s6), m6 * s6);
-        assert_eq!(x.axis_dot6(&s6, &f.to_vector()), s6.dot(&f.to_vector()));
+        let v = Vector3::new(0.7, -2.1, 0.4);
+        assert!((x.vector_to_parent(&v) - dense.rotation * v).amax() < 1e-15);
+        assert!((x.vector_to_child(&v) - dense.rotation.transpose() * v).amax() < 1e-15);
+        let articulated = ArticulatedInertia::rigid(&inertia);
+        let (ua, ub) = (
+            x.articulated_times_axis(&articulated, &axis),
+            articulated.times(&axis),
+        );
+        assert_eq!((ua.ang, ua.lin), (ub.ang, ub.lin));
         let parent = Placement::from_xyz_rpy([0.4, 0.1, -0.3], [0.2, -0.5, 1.1]);
         let (pa, pb) = (x.child_pose(&parent), parent * dense);
         assert!((pa.rotation - pb.rotation).amax() < 1e-15);
@@ -456,6 +549,9 @@ mod tests {
         let a = crate::dynamics::aba(&model, &mut factored, &q, &qd, &qd);
         let a_dense = crate::dynamics::aba(&model, &mut dense, &q, &qd, &qd);
         assert!((a - a_dense).amax() < 1e-12 * a_dense.amax());
+        let g = crate::dynamics::gravity(&model, &mut factored, &q);
+        let g_dense = crate::dynamics::gravity(&model, &mut dense, &q);
+        assert!((g - g_dense).amax() < 1e-12 * g_dense.amax());
         crate::dynamics::forward_kinematics(&model, &mut factored, &q);
         crate::dynamics::forward_kinematics(&model, &mut dense, &q);
         let (t, t_dense) = (

@@ -11,6 +11,7 @@
 //!   [`euler_lagrange`].
 
 pub mod aba;
+pub(crate) mod articulated;
 pub mod coriolis;
 pub mod crba;
 pub mod energy;
@@ -19,6 +20,7 @@ pub mod gravity;
 pub mod jacobian;
 pub(crate) mod joint_transform;
 pub(crate) mod sincos;
+pub mod symmetric;
 
 /// The transform across joint `i` of workspace `ws` for the last `q`
 /// ([`joint_transform::JointTransform`]); borrows only the three fields it reads, so the
@@ -46,8 +48,9 @@ pub use jacobian::flange_jacobian;
 pub use kinematics::{flange_pose, forward_kinematics, link_frame_pose};
 pub use rnea::{nonlinear_effects, rnea};
 
+use articulated::ArticulatedInertia;
 use joint_transform::JointFrame;
-use nalgebra::{Matrix6, SMatrix, SVector, Vector6};
+use nalgebra::{SMatrix, SVector};
 use spatial::{Force, Inertia, Motion};
 
 use crate::model::{Placement, RobotModel};
@@ -66,9 +69,10 @@ pub struct Workspace<const N: usize> {
     pub(crate) joint_frame: [JointFrame; N],
     /// `(cos q_i, sin q_i)` for the last `q` (the factored joints' transforms).
     pub(crate) joint_cos_sin: [(f64, f64); N],
-    /// Pose of body `i` in body `i-1` (or the base) for the last `q`, dense. Forward
-    /// kinematics and CRBA fill it only for the joints without the factored form
-    /// (`kinematics::update_joint_angles`); the algorithms that transform by it fill all.
+    /// Pose of body `i` in body `i-1` (or the base) for the last `q`, dense. The recursive
+    /// algorithms fill it only for the joints without the factored form
+    /// (`kinematics::update_joint_angles`); the energies and the live view's scene, which
+    /// transform by it, fill all (`kinematics::update_joint_transforms`).
     pub(crate) parent_to_body: [Placement; N],
     /// Pose of body `i` in the base frame for the last `q`.
     pub(crate) body_to_world: [Placement; N],
@@ -76,16 +80,13 @@ pub struct Workspace<const N: usize> {
     pub(crate) velocity: [Motion; N],
     /// Spatial acceleration of body `i`, body coordinates.
     pub(crate) acceleration: [Motion; N],
-    /// Spatial force transmitted to body `i` by its joint, body coordinates.
+    /// Spatial force transmitted to body `i` by its joint, body coordinates (ABA: the
+    /// articulated bias force).
     pub(crate) force: [Force; N],
-    /// Composite (subtree) inertia of body `i`, body coordinates.
-    pub(crate) composite: [Inertia; N],
     /// Articulated-body inertia, body coordinates (ABA).
-    pub(crate) articulated: [Matrix6<f64>; N],
-    /// Articulated bias force, body coordinates (ABA).
-    pub(crate) bias: [Vector6<f64>; N],
+    pub(crate) articulated: [ArticulatedInertia; N],
     /// `U_i = I^A_i s_i` (ABA).
-    pub(crate) u_vec: [Vector6<f64>; N],
+    pub(crate) u_vec: [Force; N],
     /// `D_i = s_iᵀ U_i + armature_i` (ABA).
     pub(crate) d_inv: [f64; N],
     /// `u_i = τ_i - s_iᵀ p^A_i` (ABA).
@@ -109,10 +110,8 @@ impl<const N: usize> Workspace<N> {
             velocity: [Motion::ZERO; N],
             acceleration: [Motion::ZERO; N],
             force: [Force::ZERO; N],
-            composite: [Inertia::ZERO; N],
-            articulated: [Matrix6::zeros(); N],
-            bias: [Vector6::zeros(); N],
-            u_vec: [Vector6::zeros(); N],
+            articulated: [ArticulatedInertia::ZERO; N],
+            u_vec: [Force::ZERO; N],
             d_inv: [0.0; N],
             u_scalar: [0.0; N],
             axis: std::array::from_fn(|i| {

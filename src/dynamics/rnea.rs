@@ -1,6 +1,6 @@
 //! Recursive Newton-Euler inverse dynamics.
 
-use super::kinematics::update_joint_transforms;
+use super::kinematics::update_joint_angles;
 use super::spatial::Motion;
 use super::{JointVector, Workspace};
 use crate::model::RobotModel;
@@ -16,10 +16,10 @@ pub fn rnea<const N: usize>(
     qd: &JointVector<N>,
     qdd: &JointVector<N>,
 ) -> JointVector<N> {
-    update_joint_transforms(model, ws, q);
+    update_joint_angles(model, ws, q);
     let base_acceleration = Motion::new(nalgebra::Vector3::zeros(), -model.gravity);
     for i in 0..N {
-        let x = &ws.parent_to_body[i];
+        let x = joint!(ws, i);
         let s = ws.axis[i];
         let (v_parent, a_parent) = if i == 0 {
             (Motion::ZERO, base_acceleration)
@@ -37,9 +37,10 @@ pub fn rnea<const N: usize>(
     let mut tau = JointVector::<N>::zeros();
     for i in (0..N).rev() {
         let f = ws.force[i];
-        tau[i] = ws.axis[i].dot(&f) + model.joints[i].armature * qdd[i];
+        let x = joint!(ws, i);
+        tau[i] = x.axis_dot(&ws.axis[i], &f) + model.joints[i].armature * qdd[i];
         if i > 0 {
-            let f_parent = ws.parent_to_body[i].force_to_parent(&f);
+            let f_parent = x.force_to_parent(&f);
             ws.force[i - 1] = ws.force[i - 1] + f_parent;
         }
     }

@@ -8,6 +8,7 @@ use std::ops::{Add, Mul};
 
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
+pub use super::symmetric::Symmetric3;
 use crate::model::Placement;
 
 /// Spatial motion vector `(ω, v)`: rad/s and m/s (or their time derivatives).
@@ -185,12 +186,12 @@ impl Placement {
 }
 
 /// Rigid-body spatial inertia about a frame origin: mass `m` (kg), first moment `h = m c`
-/// (kg m) and rotational inertia about the origin `Ī = I_c - m [c]x²` (kg m²).
+/// (kg m) and rotational inertia about the origin `Ī = I_c - m [c]x²` (kg m², symmetric).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Inertia {
     pub mass: f64,
     pub h: Vector3<f64>,
-    pub i_origin: Matrix3<f64>,
+    pub i_origin: Symmetric3,
 }
 
 impl Default for Inertia {
@@ -203,7 +204,7 @@ impl Inertia {
     pub const ZERO: Inertia = Inertia {
         mass: 0.0,
         h: Vector3::new(0.0, 0.0, 0.0),
-        i_origin: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+        i_origin: Symmetric3::ZERO,
     };
 
     /// From mass (kg), centroid `c` (m) and the inertia about the centroid (kg m²).
@@ -213,7 +214,7 @@ impl Inertia {
         Inertia {
             mass,
             h: com * mass,
-            i_origin: inertia_com - cx * cx * mass,
+            i_origin: Symmetric3::from_upper(&(inertia_com - cx * cx * mass)),
         }
     }
 
@@ -224,7 +225,9 @@ impl Inertia {
         Inertia {
             mass: self.mass,
             h: x.rotation * self.h,
-            i_origin: x.rotation * self.i_origin * x.rotation.transpose(),
+            i_origin: Symmetric3::from_upper(
+                &(x.rotation * self.i_origin.to_matrix() * x.rotation.transpose()),
+            ),
         }
         .shifted(&x.translation)
     }
@@ -238,12 +241,16 @@ impl Inertia {
         let mp = p * self.mass;
         let k = self.h + mp * 0.5;
         // -(h pᵀ + p hᵀ + m p pᵀ) = -(k pᵀ + p kᵀ) with k = h + m p / 2.
-        let outer = k * p.transpose();
-        let mut i_origin = self.i_origin - outer - outer.transpose();
-        let diagonal = 2.0 * p.dot(&self.h) + self.mass * p.norm_squared();
-        i_origin[(0, 0)] += diagonal;
-        i_origin[(1, 1)] += diagonal;
-        i_origin[(2, 2)] += diagonal;
+        let on_diagonal = 2.0 * p.dot(&self.h) + self.mass * p.norm_squared();
+        let i_origin = Symmetric3 {
+            diagonal: (self.i_origin.diagonal - k.component_mul(p) * 2.0).add_scalar(on_diagonal),
+            off: self.i_origin.off
+                - Vector3::new(
+                    k.y * p.z + p.y * k.z,
+                    k.x * p.z + p.x * k.z,
+                    k.x * p.y + p.x * k.y,
+                ),
+        };
         Inertia {
             mass: self.mass,
             h: self.h + mp,
@@ -256,7 +263,7 @@ impl Inertia {
     pub fn to_matrix(&self) -> Matrix6<f64> {
         let hx = self.h.cross_matrix();
         blocks(
-            &self.i_origin,
+            &self.i_origin.to_matrix(),
             &hx,
             &(-hx),
             &(Matrix3::identity() * self.mass),
@@ -289,6 +296,17 @@ impl Mul<f64> for Motion {
 }
 
 /// `f1 + f2`, component-wise.
+impl Mul<f64> for Force {
+    type Output = Force;
+    #[inline]
+    fn mul(self, k: f64) -> Force {
+        Force {
+            ang: self.ang * k,
+            lin: self.lin * k,
+        }
+    }
+}
+
 impl Add for Force {
     type Output = Force;
     #[inline]
@@ -319,7 +337,7 @@ impl Mul<Motion> for Inertia {
     #[inline]
     fn mul(self, v: Motion) -> Force {
         Force {
-            ang: self.i_origin * v.ang + self.h.cross(&v.lin),
+            ang: self.i_origin.mul_vector(&v.ang) + self.h.cross(&v.lin),
             lin: v.lin * self.mass - self.h.cross(&v.ang),
         }
     }
