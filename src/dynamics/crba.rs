@@ -34,9 +34,7 @@ pub fn crba<const N: usize>(
             m[(j, i)] = mij;
         }
         if j > 0 {
-            for column in &mut ws.force[j..] {
-                *column = x.force_to_parent(column);
-            }
+            x.forces_to_parent(&mut ws.force[j..]);
         }
     }
     m

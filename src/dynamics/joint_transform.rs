@@ -45,17 +45,31 @@ impl Order {
     }
 
     #[inline(always)]
-    fn pick<T: Copy>(self, [x0, x1, x2]: [T; 3]) -> [T; 3] {
-        match self {
-            Order::K012 => [x0, x1, x2],
-            Order::K021 => [x0, x2, x1],
-            Order::K102 => [x1, x0, x2],
-            Order::K120 => [x1, x2, x0],
-            Order::K201 => [x2, x0, x1],
-            Order::K210 => [x2, x1, x0],
+    fn pick<T: Copy>(self, x: [T; 3]) -> [T; 3] {
+        macro_rules! picked {
+            ($k0:tt, $k1:tt, $k2:tt) => {
+                [x[$k0], x[$k1], x[$k2]]
+            };
         }
+        with_order!(self, picked)
     }
 }
+
+/// `match $order`, each arm `$then!(k₀, k₁, k₂)` with that order's indices as literals: code
+/// written inside `$then!` (a loop, say) has the order fixed, not chosen per element.
+macro_rules! with_order {
+    ($order:expr, $then:ident) => {
+        match $order {
+            Order::K012 => $then!(0, 1, 2),
+            Order::K021 => $then!(0, 2, 1),
+            Order::K102 => $then!(1, 0, 2),
+            Order::K120 => $then!(1, 2, 0),
+            Order::K201 => $then!(2, 0, 1),
+            Order::K210 => $then!(2, 1, 0),
+        }
+    };
+}
+use with_order;
 
 /// A signed permutation matrix: row `r` holds `sign[r]` in column `col[r]`, zeros elsewhere
 /// (`col` kept as the [`Order`] `rows`).
@@ -411,6 +425,43 @@ impl<'a> JointTransform<'a> {
         }
     }
 
+    /// Every force of `forces` from child to parent coordinates
+    /// ([`JointTransform::force_to_parent`]), the joint's case and permutation chosen once
+    /// for all of them.
+    #[inline(always)]
+    pub(crate) fn forces_to_parent(&self, forces: &mut [Force]) {
+        match self.frame {
+            JointFrame::Twist {
+                permutation,
+                translation,
+            } => {
+                let (c, s) = (self.c, self.s);
+                let sign = Vector3::from(permutation.sign);
+                macro_rules! each {
+                    ($k0:tt, $k1:tt, $k2:tt) => {
+                        for f in forces.iter_mut() {
+                            let turn = |v: &Vector3<f64>| {
+                                let u = rotate_z(c, s, v);
+                                Vector3::new(u[$k0], u[$k1], u[$k2]).component_mul(&sign)
+                            };
+                            let lin = turn(&f.lin);
+                            *f = Force {
+                                ang: turn(&f.ang) + translation.cross(&lin),
+                                lin,
+                            };
+                        }
+                    };
+                }
+                with_order!(permutation.rows, each)
+            }
+            JointFrame::General => {
+                for f in forces.iter_mut() {
+                    *f = self.dense.force_to_parent(f);
+                }
+            }
+        }
+    }
+
     /// An inertia from the child's coordinates to the parent's (`Xᵀ I X`):
     /// `(R h, R Ī Rᵀ)` shifted by `p` ([`Inertia::shifted`]), with
     /// `R Ī Rᵀ = P (R_z Ī R_zᵀ) Pᵀ` when factored (no 3x3 product).
@@ -525,6 +576,46 @@ pub(crate) mod tests {
         let (pa, pb) = (x.child_pose(&parent), parent * dense);
         assert!((pa.rotation - pb.rotation).amax() < 1e-15);
         assert!((pa.translation - pb.translation).amax() < 1e-15);
+    }
+
+    #[test]
+    fn forces_move_alike_one_by_one_and_all_at_once_for_every_twist() {
+        let quarter = [0.0, 1.0, 2.0, -1.0].map(|k| k * std::f64::consts::FRAC_PI_2);
+        let mut orders = Vec::new();
+        for r in quarter {
+            for p in quarter {
+                for y in quarter {
+                    let joint = twisted_joint([r, p, y]);
+                    let frame = JointFrame::of(&joint);
+                    let JointFrame::Twist { permutation, .. } = frame else {
+                        panic!("{r} {p} {y}: a quarter turn is a signed permutation");
+                    };
+                    orders.push(permutation.rows);
+                    let cos_sin = (0.7f64.cos(), 0.7f64.sin());
+                    let pose = frame.dense_pose(&joint, cos_sin);
+                    let x = JointTransform::new(&frame, cos_sin, &pose);
+                    let mut forces = [0.3, -1.1, 2.0].map(|k| Force {
+                        ang: Vector3::new(k, 0.5 - k, 1.5 * k),
+                        lin: Vector3::new(-k, 2.0 * k, 0.25),
+                    });
+                    let one_by_one = forces.map(|f| pose.force_to_parent(&f));
+                    x.forces_to_parent(&mut forces);
+                    for (a, b) in forces.iter().zip(&one_by_one) {
+                        assert!((a.ang - b.ang).amax() < 1e-14 && (a.lin - b.lin).amax() < 1e-14);
+                    }
+                }
+            }
+        }
+        for order in [
+            Order::K012,
+            Order::K021,
+            Order::K102,
+            Order::K120,
+            Order::K201,
+            Order::K210,
+        ] {
+            assert!(orders.contains(&order), "{order:?} not covered");
+        }
     }
 
     #[test]
