@@ -153,6 +153,19 @@ impl SignedPermutation {
         Vector3::new(s0 * a, s1 * b, s2 * c)
     }
 
+    /// `P R_z(q) v` with `(c, s) = (cos q, sin q)`: a vector from the joint's body to its
+    /// parent.
+    #[inline(always)]
+    fn turned(&self, c: f64, s: f64, v: &Vector3<f64>) -> Vector3<f64> {
+        self.apply(&rotate_z(c, s, v))
+    }
+
+    /// `R_z(q)ᵀ Pᵀ v`: a vector from the parent to the joint's body.
+    #[inline(always)]
+    fn turned_back(&self, c: f64, s: f64, v: &Vector3<f64>) -> Vector3<f64> {
+        rotate_z(c, -s, &self.apply_transpose(v))
+    }
+
     /// `P M Pᵀ`: entry `(r, k)` is `sign[r] sign[k] M[col[r], col[k]]` (moves and signs).
     #[inline(always)]
     fn congruence(&self, m: &Matrix3<f64>) -> Matrix3<f64> {
@@ -333,9 +346,7 @@ impl<'a> JointTransform<'a> {
     #[inline(always)]
     pub(crate) fn vector_to_parent(&self, v: &Vector3<f64>) -> Vector3<f64> {
         match self.frame {
-            JointFrame::Twist { permutation, .. } => {
-                permutation.apply(&rotate_z(self.c, self.s, v))
-            }
+            JointFrame::Twist { permutation, .. } => permutation.turned(self.c, self.s, v),
             JointFrame::General => self.dense.rotation * v,
         }
     }
@@ -344,9 +355,7 @@ impl<'a> JointTransform<'a> {
     #[inline(always)]
     pub(crate) fn vector_to_child(&self, v: &Vector3<f64>) -> Vector3<f64> {
         match self.frame {
-            JointFrame::Twist { permutation, .. } => {
-                rotate_z(self.c, -self.s, &permutation.apply_transpose(v))
-            }
+            JointFrame::Twist { permutation, .. } => permutation.turned_back(self.c, self.s, v),
             JointFrame::General => self.dense.rotation.tr_mul(v),
         }
     }
@@ -368,9 +377,7 @@ impl<'a> JointTransform<'a> {
             JointFrame::Twist { permutation, .. } => {
                 permutation.congruence_symmetric(&m.rotate_z(self.c, self.s))
             }
-            JointFrame::General => Symmetric3::from_upper(
-                &(self.dense.rotation * m.to_matrix() * self.dense.rotation.transpose()),
-            ),
+            JointFrame::General => m.rotated(&self.dense.rotation),
         }
     }
 
@@ -394,8 +401,7 @@ impl<'a> JointTransform<'a> {
                 permutation,
                 translation,
             } => {
-                let to_child =
-                    |v: &Vector3<f64>| rotate_z(self.c, -self.s, &permutation.apply_transpose(v));
+                let to_child = |v: &Vector3<f64>| permutation.turned_back(self.c, self.s, v);
                 Motion {
                     ang: to_child(&m.ang),
                     lin: to_child(&(m.lin - translation.cross(&m.ang))),
@@ -414,8 +420,8 @@ impl<'a> JointTransform<'a> {
                 permutation,
                 translation,
             } => {
-                let lin = permutation.apply(&rotate_z(self.c, self.s, &f.lin));
-                let ang = permutation.apply(&rotate_z(self.c, self.s, &f.ang));
+                let lin = permutation.turned(self.c, self.s, &f.lin);
+                let ang = permutation.turned(self.c, self.s, &f.ang);
                 Force {
                     ang: ang + translation.cross(&lin),
                     lin,
@@ -473,7 +479,7 @@ impl<'a> JointTransform<'a> {
                 translation,
             } => Inertia {
                 mass: inertia.mass,
-                h: permutation.apply(&rotate_z(self.c, self.s, &inertia.h)),
+                h: permutation.turned(self.c, self.s, &inertia.h),
                 i_origin: permutation
                     .congruence_symmetric(&inertia.i_origin.rotate_z(self.c, self.s)),
             }

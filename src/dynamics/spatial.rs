@@ -225,9 +225,7 @@ impl Inertia {
         Inertia {
             mass: self.mass,
             h: x.rotation * self.h,
-            i_origin: Symmetric3::from_upper(
-                &(x.rotation * self.i_origin.to_matrix() * x.rotation.transpose()),
-            ),
+            i_origin: self.i_origin.rotated(&x.rotation),
         }
         .shifted(&x.translation)
     }

@@ -73,6 +73,13 @@ impl Symmetric3 {
         }
     }
 
+    /// `R S Rᵀ` for any rotation `R` (dense products; [`Symmetric3::rotate_z`] for a turn
+    /// about z).
+    #[inline]
+    pub fn rotated(&self, r: &Matrix3<f64>) -> Self {
+        Symmetric3::from_upper(&(r * self.to_matrix() * r.transpose()))
+    }
+
     /// `R_z(q) S R_z(q)ᵀ` with `(c, s) = (cos q, sin q)`: the `z` row and column turn like a
     /// vector, `zz` stays, and the `xy` block `[[a d]; [d b]]` becomes
     /// `a' = c²a - 2cs d + s²b`, `b' = a + b - a'` (the trace stays),
@@ -141,6 +148,7 @@ mod tests {
         let r = Matrix3::new(c, -sn, 0.0, sn, c, 0.0, 0.0, 0.0, 1.0);
         let turned = s.rotate_z(c, sn).to_matrix();
         assert!((turned - r * m * r.transpose()).amax() < 1e-16);
+        assert!((s.rotated(&r).to_matrix() - r * m * r.transpose()).amax() < 1e-16);
         assert_eq!((s + s - s).to_matrix(), m);
         assert_eq!(
             Symmetric3::scalar(2.0).to_matrix(),
