@@ -129,7 +129,7 @@ pub fn evaluate<const N: usize>(
     EvalResult {
         T06: (pose_field == PoseField::T06).then(|| tip.clone()),
         T_tip: (pose_field == PoseField::Tip).then_some(tip),
-        M: rows(&dynamics::crba(model, ws, &q)),
+        M: rows(dynamics::crba(model, ws, &q)),
         g: g.as_slice().to_vec(),
         c_qd: (nle - g).as_slice().to_vec(),
         nle: nle.as_slice().to_vec(),

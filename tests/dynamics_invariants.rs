@@ -38,7 +38,7 @@ fn mass_matrix_spd<const N: usize>(model: &RobotModel<N>) {
     let mut rng = Rng::new(1);
     for _ in 0..STATES {
         let [q, ..] = random_state::<N>(&mut rng);
-        let m = dynamics::crba(model, &mut ws, &q);
+        let m = *dynamics::crba(model, &mut ws, &q);
         assert!(
             common::max_abs_diff(&m, &m.transpose()) == 0.0,
             "M not symmetric"
@@ -71,7 +71,7 @@ fn identities<const N: usize>(model: &RobotModel<N>) {
             &dynamics::rnea(model, &mut ws, &q, &zero, &zero),
             1e-12
         ));
-        let m = dynamics::crba(model, &mut ws, &q);
+        let m = *dynamics::crba(model, &mut ws, &q);
         let c = dynamics::coriolis_matrix(model, &mut ws, &q, &qd);
         assert!(close(&(c * qd + g), &nle, 1e-12), "C qd + g != nle");
         assert!(close(
@@ -97,7 +97,7 @@ fn mdot_numeric<const N: usize>(
     qd: &JointVector<N>,
 ) -> JointMatrix<N> {
     let h = 1e-6;
-    (dynamics::crba(model, ws, &(q + qd * h)) - dynamics::crba(model, ws, &(q - qd * h)))
+    (*dynamics::crba(model, ws, &(q + qd * h)) - *dynamics::crba(model, ws, &(q - qd * h)))
         / (2.0 * h)
 }
 
@@ -131,7 +131,7 @@ fn formulations_agree<const N: usize>(model: &RobotModel<N>) {
         let [q, qd, _, tau] = random_state::<N>(&mut rng);
         assert!(close(
             &euler_lagrange::mass_matrix(model, &mut ws, &q),
-            &dynamics::crba(model, &mut ws, &q),
+            dynamics::crba(model, &mut ws, &q),
             1e-12
         ));
         assert!(close(
@@ -152,8 +152,8 @@ fn formulations_agree<const N: usize>(model: &RobotModel<N>) {
         for (k, dm_k) in dm.iter().enumerate() {
             let mut e = JointVector::<N>::zeros();
             e[k] = 1e-6;
-            let numeric = (dynamics::crba(model, &mut ws, &(q + e))
-                - dynamics::crba(model, &mut ws, &(q - e)))
+            let numeric = (*dynamics::crba(model, &mut ws, &(q + e))
+                - *dynamics::crba(model, &mut ws, &(q - e)))
                 / 2e-6;
             assert!(close(dm_k, &numeric, 1e-7), "dM/dq{k} wrong");
         }
@@ -300,8 +300,8 @@ fn armature_adds_to_the_mass_matrix_diagonal_in_every_algorithm() {
     let mut ws = Workspace::new(&plain);
     let mut rng = Rng::new(7);
     let [q, qd, qdd, tau] = random_state::<6>(&mut rng);
-    let m0 = dynamics::crba(&plain, &mut ws, &q);
-    let m1 = dynamics::crba(&geared, &mut ws, &q);
+    let m0 = *dynamics::crba(&plain, &mut ws, &q);
+    let m1 = *dynamics::crba(&geared, &mut ws, &q);
     assert!(close(
         &(m1 - m0),
         &JointMatrix::<6>::from_diagonal(&JointVector::<6>::from(armature)),

@@ -181,7 +181,7 @@ fn implicit_friction_update_dissipates_and_converges_on_random_states() {
         let q = common::random_vector::<6>(&mut rng, 3.0);
         let scale = [1e-3, 1e-2, 0.1, 1.0, 10.0][round % 5];
         let omega = common::random_vector::<6>(&mut rng, scale);
-        let mass = dynamics::crba(&model, &mut ws, &q);
+        let mass = *dynamics::crba(&model, &mut ws, &q);
         let k = [2.5e-4, 5e-4, 1e-3][round % 3];
         let update = implicit_friction_update(&model, &mass, &omega, k);
         assert!(update.converged, "round {round}: {omega}");

@@ -79,7 +79,7 @@ fn check_model(model: &RobotModel<6>, label: &str) {
             common::max_abs_diff(&t06, &matrix4(&r["T06"])),
             &mut worst,
         );
-        let m = dynamics::crba(model, &mut ws, &q);
+        let m = *dynamics::crba(model, &mut ws, &q);
         check(
             &name,
             "M",

@@ -12,30 +12,31 @@ use crate::model::RobotModel;
 /// Tip to base, one level `j` at a time: every column force `F_i = I^c_i s_i` (`i ≥ j`) is
 /// in body `j`'s coordinates there, gives `M_ij = s_j · F_i`, and moves on to the parent
 /// with the same transform `X_jᵀ`; the moves within a level are independent of each other
-/// (no chain of dependent products through the arm).
-pub fn crba<const N: usize>(
+/// (no chain of dependent products through the arm). Only the lower triangle is computed;
+/// the upper is copied from it at the end.
+///
+/// `M` is written into the workspace and returned by reference, as Pinocchio's `crba` fills
+/// `data.M`: a caller that keeps it copies it (`*crba(..)`), one that only reads it does not.
+pub fn crba<'w, const N: usize>(
     model: &RobotModel<N>,
-    ws: &mut Workspace<N>,
+    ws: &'w mut Workspace<N>,
     q: &JointVector<N>,
-) -> JointMatrix<N> {
+) -> &'w JointMatrix<N> {
     update_joint_angles(model, ws, q);
-    let mut m = JointMatrix::<N>::zeros();
+    let m = &mut ws.mass_matrix;
     let mut composite = ws.body_inertia[N - 1];
     for j in (0..N).rev() {
-        if j + 1 < N {
-            composite = ws.body_inertia[j] + joint!(ws, j + 1).inertia_to_parent(&composite);
-        }
         let x = joint!(ws, j);
         ws.force[j] = x.inertia_times_axis(&composite, &ws.axis[j]);
-        m[(j, j)] = x.axis_dot(&ws.axis[j], &ws.force[j]) + model.joints[j].armature;
-        for i in j + 1..N {
-            let mij = x.axis_dot(&ws.axis[j], &ws.force[i]);
-            m[(i, j)] = mij;
-            m[(j, i)] = mij;
-        }
+        // Column j from the diagonal down (`M_ij`, i ≥ j) is contiguous in column-major order.
+        let below_diagonal = &mut m.as_mut_slice()[j * N + j..(j + 1) * N];
+        x.axis_dots(&ws.axis[j], &ws.force[j..], below_diagonal);
+        m[(j, j)] += model.joints[j].armature;
         if j > 0 {
-            x.forces_to_parent(&mut ws.force[j..]);
+            composite =
+                ws.body_inertia[j - 1] + x.subtree_to_parent(&composite, &mut ws.force[j..]);
         }
     }
+    m.fill_upper_triangle_with_lower_triangle();
     m
 }

@@ -319,6 +319,17 @@ impl<'a> JointTransform<'a> {
         }
     }
 
+    /// `s · f` for every force of `forces` into `dots` ([`JointTransform::axis_dot`]), the
+    /// joint's case chosen once for all of them.
+    #[inline(always)]
+    pub(crate) fn axis_dots(&self, axis: &Motion, forces: &[Force], dots: &mut [f64]) {
+        let pairs = dots.iter_mut().zip(forces);
+        match self.frame {
+            JointFrame::Twist { .. } => pairs.for_each(|(d, f)| *d = f.ang.z),
+            JointFrame::General => pairs.for_each(|(d, f)| *d = axis.dot(f)),
+        }
+    }
+
     /// `I^A s` for the joint's motion axis `s`: [`ArticulatedInertia::times_angular_z`]
     /// when factored.
     #[inline(always)]
@@ -431,11 +442,14 @@ impl<'a> JointTransform<'a> {
         }
     }
 
-    /// Every force of `forces` from child to parent coordinates
-    /// ([`JointTransform::force_to_parent`]), the joint's case and permutation chosen once
-    /// for all of them.
+    /// A CRBA level's move to the parent, the joint's case and permutation order chosen
+    /// once for all of it: every column force of `forces` from child to parent coordinates
+    /// ([`JointTransform::force_to_parent`]), and the returned composite inertia in the
+    /// parent's coordinates (`Xᵀ I X`): `(R h, R Ī Rᵀ)` shifted by `p`
+    /// ([`Inertia::shifted`]), with `R Ī Rᵀ = P (R_z Ī R_zᵀ) Pᵀ` when factored (moves and
+    /// signs, no 3x3 product).
     #[inline(always)]
-    pub(crate) fn forces_to_parent(&self, forces: &mut [Force]) {
+    pub(crate) fn subtree_to_parent(&self, composite: &Inertia, forces: &mut [Force]) -> Inertia {
         match self.frame {
             JointFrame::Twist {
                 permutation,
@@ -443,48 +457,37 @@ impl<'a> JointTransform<'a> {
             } => {
                 let (c, s) = (self.c, self.s);
                 let sign = Vector3::from(permutation.sign);
-                macro_rules! each {
-                    ($k0:tt, $k1:tt, $k2:tt) => {
+                let rotated = composite.i_origin.rotate_z(c, s);
+                macro_rules! level {
+                    ($k0:tt, $k1:tt, $k2:tt) => {{
+                        let pick = |u: Vector3<f64>| Vector3::new(u[$k0], u[$k1], u[$k2]);
+                        let turn = |v: &Vector3<f64>| pick(rotate_z(c, s, v)).component_mul(&sign);
                         for f in forces.iter_mut() {
-                            let turn = |v: &Vector3<f64>| {
-                                let u = rotate_z(c, s, v);
-                                Vector3::new(u[$k0], u[$k1], u[$k2]).component_mul(&sign)
-                            };
                             let lin = turn(&f.lin);
                             *f = Force {
                                 ang: turn(&f.ang) + translation.cross(&lin),
                                 lin,
                             };
                         }
-                    };
+                        Inertia {
+                            mass: composite.mass,
+                            h: turn(&composite.h),
+                            i_origin: Symmetric3 {
+                                diagonal: pick(rotated.diagonal),
+                                off: pick(rotated.off)
+                                    .component_mul(&permutation.off_diagonal_sign),
+                            },
+                        }
+                    }};
                 }
-                with_order!(permutation.rows, each)
+                with_order!(permutation.rows, level).shifted(translation)
             }
             JointFrame::General => {
                 for f in forces.iter_mut() {
                     *f = self.dense.force_to_parent(f);
                 }
+                composite.to_parent(self.dense)
             }
-        }
-    }
-
-    /// An inertia from the child's coordinates to the parent's (`Xᵀ I X`):
-    /// `(R h, R Ī Rᵀ)` shifted by `p` ([`Inertia::shifted`]), with
-    /// `R Ī Rᵀ = P (R_z Ī R_zᵀ) Pᵀ` when factored (no 3x3 product).
-    #[inline(always)]
-    pub(crate) fn inertia_to_parent(&self, inertia: &Inertia) -> Inertia {
-        match self.frame {
-            JointFrame::Twist {
-                permutation,
-                translation,
-            } => Inertia {
-                mass: inertia.mass,
-                h: permutation.turned(self.c, self.s, &inertia.h),
-                i_origin: permutation
-                    .congruence_symmetric(&inertia.i_origin.rotate_z(self.c, self.s)),
-            }
-            .shifted(translation),
-            JointFrame::General => inertia.to_parent(self.dense),
         }
     }
 
@@ -524,6 +527,15 @@ pub(crate) mod tests {
         }
     }
 
+    /// A body of 2.5 kg, its centre of mass off every axis, its inertia with products.
+    fn body_inertia() -> Inertia {
+        Inertia::from_com(
+            2.5,
+            &Vector3::new(0.05, -0.02, 0.1),
+            &Matrix3::new(0.3, 0.01, -0.02, 0.01, 0.2, 0.03, -0.02, 0.03, 0.1),
+        )
+    }
+
     #[test]
     fn permutations_are_recognised_only_near_exact() {
         let half_pi = std::f64::consts::FRAC_PI_2;
@@ -556,13 +568,12 @@ pub(crate) mod tests {
         };
         let (fa, fb) = (x.force_to_parent(&f), dense.force_to_parent(&f));
         assert!((fa.ang - fb.ang).amax() < 1e-14 && (fa.lin - fb.lin).amax() < 1e-14);
-        let inertia = Inertia::from_com(
-            2.5,
-            &Vector3::new(0.05, -0.02, 0.1),
-            &Matrix3::new(0.3, 0.01, -0.02, 0.01, 0.2, 0.03, -0.02, 0.03, 0.1),
-        );
+        let inertia = body_inertia();
         let axis = Motion::new(Vector3::z(), Vector3::zeros());
-        let (ja, jb) = (x.inertia_to_parent(&inertia), inertia.to_parent(&dense));
+        let (ja, jb) = (
+            x.subtree_to_parent(&inertia, &mut []),
+            inertia.to_parent(&dense),
+        );
         assert!((ja.i_origin - jb.i_origin).to_matrix().amax() < 1e-15);
         assert!((ja.h - jb.h).amax() < 1e-15);
         assert_eq!(ja.mass, jb.mass);
@@ -585,7 +596,7 @@ pub(crate) mod tests {
     }
 
     #[test]
-    fn forces_move_alike_one_by_one_and_all_at_once_for_every_twist() {
+    fn a_level_moves_its_forces_and_inertia_as_the_dense_transform_for_every_twist() {
         let quarter = [0.0, 1.0, 2.0, -1.0].map(|k| k * std::f64::consts::FRAC_PI_2);
         let mut orders = Vec::new();
         for r in quarter {
@@ -605,7 +616,10 @@ pub(crate) mod tests {
                         lin: Vector3::new(-k, 2.0 * k, 0.25),
                     });
                     let one_by_one = forces.map(|f| pose.force_to_parent(&f));
-                    x.forces_to_parent(&mut forces);
+                    let inertia = x.subtree_to_parent(&body_inertia(), &mut forces);
+                    let dense = body_inertia().to_parent(&pose);
+                    assert!((inertia.i_origin - dense.i_origin).to_matrix().amax() < 1e-14);
+                    assert!((inertia.h - dense.h).amax() < 1e-15);
                     for (a, b) in forces.iter().zip(&one_by_one) {
                         assert!((a.ang - b.ang).amax() < 1e-14 && (a.lin - b.lin).amax() < 1e-14);
                     }
@@ -640,8 +654,8 @@ pub(crate) mod tests {
         dense.joint_frame = [JointFrame::General; 7];
         let q = crate::dynamics::JointVector::<7>::from_fn(|i, _| 0.3 * i as f64 - 0.8);
         let qd = crate::dynamics::JointVector::<7>::from_fn(|i, _| 1.0 - 0.25 * i as f64);
-        let m = crate::dynamics::crba(&model, &mut factored, &q);
-        let m_dense = crate::dynamics::crba(&model, &mut dense, &q);
+        let m = *crate::dynamics::crba(&model, &mut factored, &q);
+        let m_dense = *crate::dynamics::crba(&model, &mut dense, &q);
         assert!((m - m_dense).amax() < 1e-14, "{}", (m - m_dense).amax());
         let a = crate::dynamics::aba(&model, &mut factored, &q, &qd, &qd);
         let a_dense = crate::dynamics::aba(&model, &mut dense, &q, &qd, &qd);

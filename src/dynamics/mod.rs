@@ -93,6 +93,8 @@ pub struct Workspace<const N: usize> {
     pub(crate) u_scalar: [f64; N],
     /// Joint motion subspace `s_i = (axis_i, 0)` in body coordinates.
     pub(crate) axis: [Motion; N],
+    /// The joint-space inertia matrix of the last [`crba`] (kg m²).
+    pub(crate) mass_matrix: JointMatrix<N>,
 }
 
 impl<const N: usize> Workspace<N> {
@@ -117,6 +119,7 @@ impl<const N: usize> Workspace<N> {
             axis: std::array::from_fn(|i| {
                 Motion::new(model.joints[i].axis, nalgebra::Vector3::zeros())
             }),
+            mass_matrix: JointMatrix::<N>::zeros(),
         }
     }
 

@@ -92,7 +92,7 @@ impl<const N: usize> Plant<N> {
         qd0: JointVector<N>,
     ) -> Self {
         let mut ws = Workspace::new(&model);
-        let m0 = dynamics::crba(&model, &mut ws, &JointVector::<N>::zeros());
+        let m0 = *dynamics::crba(&model, &mut ws, &JointVector::<N>::zeros());
         let stops = options.end_stops.unwrap_or_default();
         let stop_stiffness =
             JointVector::<N>::from_fn(|i, _| m0[(i, i)] * stops.natural_frequency.powi(2));
@@ -345,7 +345,7 @@ impl<const N: usize> Plant<N> {
             return None;
         }
         if self.mass_q != Some(self.state.q) {
-            self.mass = dynamics::crba(&self.model, &mut self.ws, &self.state.q);
+            self.mass = *dynamics::crba(&self.model, &mut self.ws, &self.state.q);
             self.mass_q = Some(self.state.q);
         }
         let update = implicit_friction_update(&self.model, &self.mass, predicted, h);

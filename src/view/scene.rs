@@ -349,7 +349,7 @@ mod tests {
         let (mut a, mut b) = (Workspace::new(&model), Workspace::new(&back));
         let (ga, gb) = (gravity(&model, &mut a, &q()), gravity(&back, &mut b, &q()));
         assert!((ga - gb).abs().max() < 1e-9, "{ga} vs {gb}");
-        let (ma, mb) = (crba(&model, &mut a, &q()), crba(&back, &mut b, &q()));
+        let (ma, mb) = (*crba(&model, &mut a, &q()), *crba(&back, &mut b, &q()));
         assert!((ma - mb).abs().max() < 1e-9, "{ma} vs {mb}");
         let names: Vec<_> = back.joints.iter().map(|j| j.name.clone()).collect();
         assert_eq!(
