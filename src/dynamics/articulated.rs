@@ -129,6 +129,7 @@ impl AddAssign for ArticulatedInertia {
 
 #[cfg(test)]
 mod tests {
+    use super::super::joint_transform::tests::body_inertia as body;
     use super::*;
     use nalgebra::{Matrix6, Vector6};
 
@@ -138,14 +139,6 @@ mod tests {
             &ia.coupling,
             &ia.coupling.transpose(),
             &ia.linear.to_matrix(),
-        )
-    }
-
-    fn body() -> Inertia {
-        Inertia::from_com(
-            2.5,
-            &Vector3::new(0.05, -0.02, 0.1),
-            &Matrix3::new(0.3, 0.01, -0.02, 0.01, 0.2, 0.03, -0.02, 0.03, 0.1),
         )
     }
 

@@ -528,7 +528,7 @@ pub(crate) mod tests {
     }
 
     /// A body of 2.5 kg, its centre of mass off every axis, its inertia with products.
-    fn body_inertia() -> Inertia {
+    pub(crate) fn body_inertia() -> Inertia {
         Inertia::from_com(
             2.5,
             &Vector3::new(0.05, -0.02, 0.1),

@@ -29,7 +29,7 @@ pub use options::{
 use actuation::LimitsHit;
 use sensor::Sensor;
 
-use crate::dynamics::{self, JointMatrix, JointVector, Workspace};
+use crate::dynamics::{self, JointVector, Workspace};
 use crate::model::RobotModel;
 
 /// The true state of the plant.
@@ -76,9 +76,9 @@ pub struct Plant<const N: usize> {
     stop_damping: JointVector<N>,
     friction_work: JointVector<N>,
     faults: FaultCounters,
-    /// `M(q)` for the configuration in `mass_q` (the friction update at the end of a step
-    /// and the one at the start of the next see the same `q`).
-    mass: JointMatrix<N>,
+    /// The configuration whose `M(q)` the workspace holds (`crba` fills it; nothing else
+    /// on the plant's workspace does): the friction update at the end of a step and the one
+    /// at the start of the next see the same `q`.
     mass_q: Option<JointVector<N>>,
 }
 
@@ -119,7 +119,6 @@ impl<const N: usize> Plant<N> {
             stop_damping,
             friction_work: JointVector::<N>::zeros(),
             faults: FaultCounters::default(),
-            mass: m0,
             mass_q: None,
         };
         plant.sense();
@@ -345,10 +344,10 @@ impl<const N: usize> Plant<N> {
             return None;
         }
         if self.mass_q != Some(self.state.q) {
-            self.mass = *dynamics::crba(&self.model, &mut self.ws, &self.state.q);
+            dynamics::crba(&self.model, &mut self.ws, &self.state.q);
             self.mass_q = Some(self.state.q);
         }
-        let update = implicit_friction_update(&self.model, &self.mass, predicted, h);
+        let update = implicit_friction_update(&self.model, &self.ws.mass_matrix, predicted, h);
         if !update.converged {
             self.faults.friction_solver_unconverged += 1;
         }
