@@ -64,35 +64,36 @@ fn a_plant_stopped_for_half_a_second_brakes_at_once() {
     assert!(u(&r["faults_entered"]) >= 1, "{r}");
     assert!(r["failures"].to_string().contains("braked"), "{r}");
     // Every tick slept through was braked (no motion, no torque), not integrated with the
-    // held torque: the arm never ran away.
+    // held torque: the arm never ran away. A braked period zeroes the velocity and holds the
+    // position, so every braked row after the first of its run shows qd = 0 and the q of the
+    // row before. (The tracking transient after the stall, from rest towards a trajectory
+    // that moved on, depends on where in the trajectory the stall fell, so it is not bounded
+    // here: 20 to 64 rad/s for stalls from 0.2 s to 2.6 s into the run.)
     let csv = read_trajectory_csv(&iso.out.join("trajectory.csv")).unwrap();
-    let (missed, faulted) = (
-        csv.column("missed").unwrap(),
-        csv.column("faulted").unwrap(),
-    );
-    let mut longest_braked_run = 0;
-    let mut run = 0;
-    for row in &csv.rows {
-        run = if row[missed] == 1.0 && row[faulted] == 1.0 {
-            run + 1
-        } else {
-            0
-        };
+    let column = |name: &str| csv.column(name).unwrap();
+    let (missed, faulted) = (column("missed"), column("faulted"));
+    let q: Vec<usize> = (1..=6).map(|j| column(&format!("q{j}"))).collect();
+    let qd: Vec<usize> = (1..=6).map(|j| column(&format!("qd{j}"))).collect();
+    let braked = |row: &[f64]| row[missed] == 1.0 && row[faulted] == 1.0;
+    let (mut run, mut longest_braked_run) = (0, 0);
+    for (before, row) in csv.rows.iter().zip(&csv.rows[1..]) {
+        run = if braked(row) { run + 1 } else { 0 };
         longest_braked_run = longest_braked_run.max(run);
+        if braked(row) && braked(before) {
+            let t = row[column("t")];
+            assert!(
+                qd.iter().all(|&c| row[c] == 0.0),
+                "moving while braked at t = {t}"
+            );
+            assert!(
+                q.iter().all(|&c| row[c] == before[c]),
+                "the arm moved while braked at t = {t}"
+            );
+        }
     }
     assert!(
         longest_braked_run >= 400,
         "{longest_braked_run} braked misses in a row"
-    );
-    let max_qd = r["plant"]["max_abs_qd_rad_s"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_f64().unwrap())
-        .fold(0.0, f64::max);
-    assert!(
-        max_qd < 40.0,
-        "the arm ran away during the stall: |qd| {max_qd}"
     );
     iso.assert_clean();
 }
