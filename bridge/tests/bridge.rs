@@ -447,11 +447,14 @@ fn assert_housekeeping_below_the_samples(threads: &[(String, u32, u32)], stderr:
 }
 
 /// A scenario file: the default one with the controller's patience for a silent plant raised,
-/// so that it waits out a bridge's restart.
+/// so that it waits out a bridge's restart, and the deadline at the whole period: the test is
+/// about the fault and the resume, and on a loaded host the round trip through two bridges
+/// (360 / 520 µs at p50 / p99 in one CI run, against the default deadline of 500 µs) would
+/// otherwise fault the resumed run again and again.
 fn patient_scenario(hosts: &Hosts) -> PathBuf {
     let path = hosts.out.join("patient.toml");
     let text = format!(
-        "{}\n[hil]\nplant_timeout_ms = 20000\n",
+        "{}\n[hil]\nplant_timeout_ms = 20000\ndeadline_us = 1000\n",
         armhil::scenario::DEFAULT_SCENARIO_TOML
     );
     std::fs::write(&path, text).unwrap();
