@@ -327,7 +327,9 @@ fn the_c_and_python_examples_drive_the_plant_through_the_bridges() {
 fn a_realtime_run_through_the_bridges_reports_the_hops() {
     let hosts = Hosts::new("realtime");
     let bridges = hosts.bridges();
-    let plant = hosts.plant(&["--duration", "3", "--require", "0"]);
+    // The deadline at the whole period, as in the kill test below: on a loaded host the round
+    // trip through two bridges nears the default 500 µs, and the test is about the report.
+    let plant = hosts.plant(&["--duration", "3", "--require", "0", "--deadline-us", "1000"]);
     let controller = hosts.controller(&[]);
     std::thread::sleep(Duration::from_secs(1));
     let threads = [&bridges.plant, &bridges.controller].map(|b| thread_policies(b.id()));
