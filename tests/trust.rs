@@ -71,7 +71,7 @@ fn a_plant_stopped_for_half_a_second_brakes_at_once() {
     // here: 20 to 64 rad/s for stalls from 0.2 s to 2.6 s into the run.)
     let csv = read_trajectory_csv(&iso.out.join("trajectory.csv")).unwrap();
     let column = |name: &str| csv.column(name).unwrap();
-    let (missed, faulted) = (column("missed"), column("faulted"));
+    let (t, missed, faulted) = (column("t"), column("missed"), column("faulted"));
     let q: Vec<usize> = (1..=6).map(|j| column(&format!("q{j}"))).collect();
     let qd: Vec<usize> = (1..=6).map(|j| column(&format!("qd{j}"))).collect();
     let braked = |row: &[f64]| row[missed] == 1.0 && row[faulted] == 1.0;
@@ -80,7 +80,7 @@ fn a_plant_stopped_for_half_a_second_brakes_at_once() {
         run = if braked(row) { run + 1 } else { 0 };
         longest_braked_run = longest_braked_run.max(run);
         if braked(row) && braked(before) {
-            let t = row[column("t")];
+            let t = row[t];
             assert!(
                 qd.iter().all(|&c| row[c] == 0.0),
                 "moving while braked at t = {t}"

@@ -21,6 +21,12 @@ use serde_json::Value;
 use standalone::{finish, stderr};
 
 static SERIAL: Mutex<()> = Mutex::new(());
+
+/// The plant's deadline (µs) in the realtime tests that are about the report, the fault and
+/// the resume rather than about meeting the default 500 µs: the whole period. On a loaded
+/// host the round trip through two bridges nears 500 µs (360 / 520 µs at p50 / p99 in one CI
+/// run), and the resumed run would fault again and again.
+const WHOLE_PERIOD_DEADLINE_US: &str = "1000";
 const LIMIT: Duration = Duration::from_secs(90);
 
 /// A binary of the workspace: armhil-bridge, and the main package's beside it (the test
@@ -327,9 +333,14 @@ fn the_c_and_python_examples_drive_the_plant_through_the_bridges() {
 fn a_realtime_run_through_the_bridges_reports_the_hops() {
     let hosts = Hosts::new("realtime");
     let bridges = hosts.bridges();
-    // The deadline at the whole period, as in the kill test below: on a loaded host the round
-    // trip through two bridges nears the default 500 µs, and the test is about the report.
-    let plant = hosts.plant(&["--duration", "3", "--require", "0", "--deadline-us", "1000"]);
+    let plant = hosts.plant(&[
+        "--duration",
+        "3",
+        "--require",
+        "0",
+        "--deadline-us",
+        WHOLE_PERIOD_DEADLINE_US,
+    ]);
     let controller = hosts.controller(&[]);
     std::thread::sleep(Duration::from_secs(1));
     let threads = [&bridges.plant, &bridges.controller].map(|b| thread_policies(b.id()));
@@ -449,14 +460,11 @@ fn assert_housekeeping_below_the_samples(threads: &[(String, u32, u32)], stderr:
 }
 
 /// A scenario file: the default one with the controller's patience for a silent plant raised,
-/// so that it waits out a bridge's restart, and the deadline at the whole period: the test is
-/// about the fault and the resume, and on a loaded host the round trip through two bridges
-/// (360 / 520 µs at p50 / p99 in one CI run, against the default deadline of 500 µs) would
-/// otherwise fault the resumed run again and again.
+/// so that it waits out a bridge's restart.
 fn patient_scenario(hosts: &Hosts) -> PathBuf {
     let path = hosts.out.join("patient.toml");
     let text = format!(
-        "{}\n[hil]\nplant_timeout_ms = 20000\ndeadline_us = 1000\n",
+        "{}\n[hil]\nplant_timeout_ms = 20000\n",
         armhil::scenario::DEFAULT_SCENARIO_TOML
     );
     std::fs::write(&path, text).unwrap();
@@ -469,7 +477,15 @@ fn killing_the_plant_side_bridge_faults_the_plant_and_a_new_one_resumes_the_run(
     let scenario = patient_scenario(&hosts);
     let scenario = scenario.to_str().unwrap();
     let mut bridges = hosts.bridges();
-    let plant = hosts.plant(&[scenario, "--duration", "10", "--require", "0"]);
+    let plant = hosts.plant(&[
+        scenario,
+        "--duration",
+        "10",
+        "--require",
+        "0",
+        "--deadline-us",
+        WHOLE_PERIOD_DEADLINE_US,
+    ]);
     let controller = hosts.controller(&[scenario, "--duration", "10"]);
     std::thread::sleep(Duration::from_secs(3));
     bridges.plant.kill().unwrap(); // SIGKILL: no cleanup, its shared memory stays behind
