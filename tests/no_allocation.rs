@@ -1,5 +1,6 @@
-//! The hot dynamics functions never touch the heap once the workspace exists
-//! (a counting global allocator; counts are per thread, so parallel tests do not mix).
+//! The hot dynamics functions, the plant step, the controller update and a round trip over
+//! the wire never touch the heap once set up (a counting global allocator; counts are per
+//! thread, so parallel tests do not mix).
 
 mod common;
 
@@ -12,6 +13,8 @@ use armhil::control::{
 use armhil::dynamics::{self, euler_lagrange, JointVector, Workspace};
 use armhil::plant::{EndStops, Plant, PlantOptions, SensorOptions};
 use armhil::rng::Rng;
+use armhil::transport::{ControllerEndpoint, PlantEndpoint};
+use armhil::wire::{plant_flags, StateSample, TorqueSample};
 
 struct CountingAllocator;
 
@@ -134,4 +137,47 @@ fn plant_step_and_controller_update_do_not_allocate() {
         "plant loop allocated {} times",
         after - before
     );
+}
+
+/// The 1 kHz exchange of both sides, as the plant and a controller make it (iceoryx2 0.10's
+/// stock `ipc` service allocates an `Rc` per loaned sample; the endpoints' service type
+/// reuses it).
+#[test]
+fn a_round_trip_over_the_wire_does_not_allocate() {
+    let domain = format!("noalloc{}_", std::process::id());
+    {
+        let plant = PlantEndpoint::open(&domain, "noalloc", 0, 6).unwrap();
+        let controller = ControllerEndpoint::open(&domain, "noalloc", 0, Some(6)).unwrap();
+        let round_trip = |seq: u64| {
+            let q = [0.1 * seq as f64; 6];
+            let state =
+                StateSample::new(seq, seq as f64 * 1e-3, &q, &[0.0; 6], plant_flags::RUNNING);
+            let deadline = plant.publish_state(state).unwrap() + 1_000_000_000;
+            let (got, _) = controller
+                .wait_state(Some(seq - 1), deadline, false)
+                .sample
+                .expect("the state arrives");
+            controller
+                .publish_torque(TorqueSample::answer(got.seq, &[1.0; 6], 0))
+                .unwrap();
+            let answer = plant.wait_torque(seq, deadline, false);
+            assert_eq!(answer.sample.map(|(t, _)| t.seq), Some(seq));
+            plant.discard_queued_torques(seq + 1);
+        };
+        for seq in 1..=50 {
+            round_trip(seq); // the first loans take their blocks
+        }
+        let before = allocations();
+        for seq in 51..=2050 {
+            round_trip(seq);
+        }
+        let after = allocations();
+        assert_eq!(
+            after - before,
+            0,
+            "2000 round trips allocated {} times",
+            after - before
+        );
+    }
+    common::domain::remove_domain(&domain);
 }

@@ -9,6 +9,7 @@
 mod domain;
 mod futex_event;
 mod liveness;
+mod pooled_rc;
 mod relay;
 mod service_types;
 mod wakeup;
@@ -23,7 +24,7 @@ pub use relay::{
     hold_presence, inbound_states, inbound_torques, outbound_states, outbound_torques, Inbound,
     Outbound, Presence,
 };
-pub use service_types::{Futex, FutexThreadsafe};
+pub use service_types::{Futex, FutexThreadsafe, IpcPooled};
 pub use wakeup::{futex_domain_config, Wakeup};
 use wakeup::{Bell, FutexBell, Ring, StockBell};
 
@@ -91,9 +92,10 @@ pub enum TransportSetupError {
     Port { service: String, reason: String },
 }
 
-/// A node of service type `S` in `domain`: `ipc::Service` for the endpoints (one thread
-/// each), `ipc_threadsafe::Service` where ports are shared between threads (the bridge). Both
-/// use the same shared memory and sockets: peers of either type meet.
+/// A node of service type `S` in `domain`: [`IpcPooled`] for the endpoints (one thread
+/// each; `ipc` whose loans allocate nothing), `ipc_threadsafe::Service` where ports are
+/// shared between threads (the bridge). Both use `ipc`'s shared memory and sockets: peers of
+/// either type, and raw `ipc` peers, meet.
 fn node<S: Service>(name: &str, domain: &str) -> Result<Node<S>, TransportSetupError> {
     let config = domain_config(domain).map_err(TransportSetupError::BadPrefix)?;
     node_with(name, domain, &config)
@@ -273,7 +275,7 @@ fn port_error(service: &str, e: impl std::fmt::Debug) -> TransportSetupError {
 }
 
 /// The listener's socket, for `ppoll` (see [`wakeup::Bell::wait`]).
-fn listener_fd(listener: &Listener<ipc::Service>) -> i32 {
+fn listener_fd(listener: &Listener<IpcPooled>) -> i32 {
     use iceoryx2::prelude::FileDescriptorBased;
     // SAFETY: the descriptor lives as long as the listener, which its endpoint owns.
     unsafe { listener.file_descriptor().native_handle() }
@@ -306,7 +308,7 @@ fn wait_until<F: FnMut() -> bool>(
 
 /// The services of a prefix, opened (or created) with the one settings spec: samples and stock
 /// wake-ups (service type `S`) in the domain, futex wake-ups (`F`) in its futex twin.
-struct Services<S: Service = ipc::Service, F: Service = Futex> {
+struct Services<S: Service = IpcPooled, F: Service = Futex> {
     node: Node<S>,
     futex_node: Node<F>,
     names: ServiceNames,
@@ -404,10 +406,10 @@ impl<S: Service, F: Service> Services<S, F> {
     }
 }
 
-impl Services<ipc::Service, Futex> {
+impl Services<IpcPooled, Futex> {
     /// The bell of a side that waits on `stock` and/or `futex`.
     fn bell(
-        stock: Option<(EventService<ipc::Service>, &str)>,
+        stock: Option<(EventService<IpcPooled>, &str)>,
         futex: Option<(EventService<Futex>, &str)>,
     ) -> Result<Bell, TransportSetupError> {
         let stock = match stock {
@@ -462,12 +464,12 @@ fn publish<S: Service, F: Service, T: std::fmt::Debug + ZeroCopySend>(
 
 /// The plant's ports.
 pub struct PlantEndpoint {
-    node: Node<ipc::Service>,
+    node: Node<IpcPooled>,
     futex_node: Node<Futex>,
-    state_publisher: Publisher<ipc::Service, StateSample, ()>,
+    state_publisher: Publisher<IpcPooled, StateSample, ()>,
     /// Both: stock peers and armhil's own.
-    state_ring: Ring<ipc::Service, Futex>,
-    torque_subscriber: Subscriber<ipc::Service, TorqueSample, ()>,
+    state_ring: Ring<IpcPooled, Futex>,
+    torque_subscriber: Subscriber<IpcPooled, TorqueSample, ()>,
     /// Both: the stock listener while a stock peer's notifier is attached.
     torque_bell: Bell,
     prefix: String,
@@ -633,14 +635,14 @@ impl PlantEndpoint {
 
 /// A controller's ports.
 pub struct ControllerEndpoint {
-    node: Node<ipc::Service>,
+    node: Node<IpcPooled>,
     futex_node: Node<Futex>,
-    state_subscriber: Subscriber<ipc::Service, StateSample, ()>,
+    state_subscriber: Subscriber<IpcPooled, StateSample, ()>,
     /// One of the two, as chosen at `open`.
     state_bell: Bell,
-    torque_publisher: Publisher<ipc::Service, TorqueSample, ()>,
+    torque_publisher: Publisher<IpcPooled, TorqueSample, ()>,
     /// One of the two, as chosen at `open`.
-    torque_ring: Ring<ipc::Service, Futex>,
+    torque_ring: Ring<IpcPooled, Futex>,
     prefix: String,
     /// Whether any state (a handshake included) has arrived from a plant.
     plant_seen: std::cell::Cell<bool>,

@@ -13,14 +13,15 @@ use iceoryx2::prelude::*;
 
 use super::wakeup::{Bell, Ring};
 use super::{
-    publisher, subscriber, Futex, FutexThreadsafe, Services, TransportSetupError, WireError,
+    publisher, subscriber, Futex, FutexThreadsafe, IpcPooled, Services, TransportSetupError,
+    WireError,
 };
 use crate::wire::{StateSample, TorqueSample};
 
 /// Samples from the local peer: a subscriber and the bell its wake-ups arrive on.
 pub struct Inbound<T: std::fmt::Debug + ZeroCopySend + 'static> {
-    _nodes: (Node<ipc::Service>, Node<Futex>),
-    subscriber: Subscriber<ipc::Service, T, ()>,
+    _nodes: (Node<IpcPooled>, Node<Futex>),
+    subscriber: Subscriber<IpcPooled, T, ()>,
     bell: Bell,
 }
 
@@ -39,7 +40,7 @@ pub fn inbound_states(
     prefix: &str,
     node_name: &str,
 ) -> Result<Inbound<StateSample>, TransportSetupError> {
-    let sv = Services::<ipc::Service, Futex>::open(domain, prefix, node_name)?;
+    let sv = Services::<IpcPooled, Futex>::open(domain, prefix, node_name)?;
     let name = &sv.names.state_ready;
     Ok(Inbound {
         subscriber: subscriber(&sv.state, &sv.names.state)?,
@@ -55,7 +56,7 @@ pub fn inbound_torques(
     prefix: &str,
     node_name: &str,
 ) -> Result<Inbound<TorqueSample>, TransportSetupError> {
-    let sv = Services::<ipc::Service, Futex>::open(domain, prefix, node_name)?;
+    let sv = Services::<IpcPooled, Futex>::open(domain, prefix, node_name)?;
     let name = &sv.names.torque_ready;
     Ok(Inbound {
         subscriber: subscriber(&sv.torque, &sv.names.torque)?,
@@ -137,12 +138,12 @@ impl<T: std::fmt::Debug + ZeroCopySend + 'static> Outbound<T> {
 /// `armhil-controller.<prefix>` while the far peer of that name is alive, so that the
 /// liveness checks of the local side (docs/wire.md, rule 8) see the far peer.
 pub struct Presence {
-    _node: Node<ipc::Service>,
+    _node: Node<IpcPooled>,
 }
 
 /// Holds a node called `name` in `domain` until the [`Presence`] is dropped.
 pub fn hold_presence(domain: &str, name: &str) -> Result<Presence, TransportSetupError> {
     Ok(Presence {
-        _node: super::node::<ipc::Service>(name, domain)?,
+        _node: super::node::<IpcPooled>(name, domain)?,
     })
 }

@@ -1,8 +1,12 @@
-//! armhil's own iceoryx2 service types: iceoryx2's `ipc` setup with one change, the event
-//! trigger ([`FutexEvent`](super::futex_event::FutexEvent) instead of a Unix datagram
-//! socket). Only the wake-up services (`state_ready`, `torque_ready`) use them, in a
-//! domain of their own (see [`super::wakeup`]): samples stay on the stock `ipc` services that
-//! every peer shares.
+//! armhil's own iceoryx2 service types: iceoryx2's `ipc` setup with one change each.
+//! - [`IpcPooled`]: the port-sharing policy ([`PooledRc`](super::pooled_rc::PooledRc)
+//!   instead of `Rc`), so that a loan allocates nothing. Everything in shared memory and every
+//!   socket is `ipc`'s: raw `ipc` peers meet it in the same domain. The endpoints' samples and
+//!   stock wake-ups use it.
+//! - [`Futex`], [`FutexThreadsafe`]: the event trigger
+//!   ([`FutexEvent`](super::futex_event::FutexEvent) instead of a Unix datagram socket). Only
+//!   the wake-up services (`state_ready`, `torque_ready`) use them, in a domain of their own
+//!   (see [`super::wakeup`]).
 
 use core::fmt::Debug;
 
@@ -10,15 +14,20 @@ use iceoryx2_bb_elementary_traits::testing::abandonable::Abandonable;
 use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 use iceoryx2_cal::shm_allocator::bump_allocator::BumpAllocator;
 use iceoryx2_cal::shm_allocator::pool_allocator::PoolAllocator;
+
+use super::pooled_rc::PooledRc;
+use iceoryx2_cal::arc_sync_policy::{
+    mutex_protected::MutexProtected, single_threaded::SingleThreaded,
+};
 use iceoryx2_cal::{
-    arc_sync_policy, bag, dynamic_storage, hash, monitoring, reactor, resizable_shared_memory,
-    serialize, shared_memory, static_storage, zero_copy_connection,
+    bag, dynamic_storage, event, hash, monitoring, reactor, resizable_shared_memory, serialize,
+    shared_memory, static_storage, zero_copy_connection,
 };
 
-/// One service type: `ipc`'s building blocks, the futex event, and the given
+/// One service type: `ipc`'s building blocks, the given event trigger and the given
 /// thread-safety policy of the ports.
-macro_rules! futex_service {
-    ($(#[$doc:meta])* $name:ident, $module:ident :: $policy:ident) => {
+macro_rules! ipc_service {
+    ($(#[$doc:meta])* $name:ident, $event:ty, $policy:ident) => {
         $(#[$doc])*
         #[derive(Debug, Clone)]
         pub struct $name {}
@@ -35,11 +44,10 @@ macro_rules! futex_service {
             type SharedMemory = shared_memory::recommended::Ipc<PoolAllocator>;
             type ResizableSharedMemory = resizable_shared_memory::recommended::Ipc<PoolAllocator>;
             type Connection = zero_copy_connection::recommended::Ipc;
-            type Event = super::futex_event::FutexEvent;
+            type Event = $event;
             type Monitoring = monitoring::recommended::Ipc;
             type Reactor = reactor::recommended::Ipc;
-            type ArcThreadSafetyPolicy<T: Send + Debug + Abandonable> =
-                arc_sync_policy::$module::$policy<T>;
+            type ArcThreadSafetyPolicy<T: Send + Debug + Abandonable> = $policy<T>;
             type BlackboardMgmt<KeyType: Send + Sync + Debug + ZeroCopySend + 'static> =
                 dynamic_storage::recommended::Ipc<KeyType>;
             type BlackboardPayload = shared_memory::recommended::Ipc<BumpAllocator>;
@@ -50,15 +58,25 @@ macro_rules! futex_service {
     };
 }
 
-futex_service!(
-    /// Futex wake-ups, ports used on one thread (the plant, the controllers).
-    Futex,
-    single_threaded::SingleThreaded
+ipc_service!(
+    /// `ipc` whose loans allocate nothing, ports used on one thread (the plant, the
+    /// controllers).
+    IpcPooled,
+    event::recommended::Ipc,
+    PooledRc
 );
 
-futex_service!(
+ipc_service!(
+    /// Futex wake-ups, ports used on one thread (the plant, the controllers).
+    Futex,
+    super::futex_event::FutexEvent,
+    SingleThreaded
+);
+
+ipc_service!(
     /// Futex wake-ups, ports shared between threads behind a mutex of this process's
     /// (the bridge's Zenoh callbacks).
     FutexThreadsafe,
-    mutex_protected::MutexProtected
+    super::futex_event::FutexEvent,
+    MutexProtected
 );

@@ -17,7 +17,7 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::prelude::*;
 
-use super::{EventService, Futex};
+use super::{EventService, Futex, IpcPooled};
 use crate::wire;
 
 /// Which wake-up services a peer uses.
@@ -60,9 +60,9 @@ impl<S: Service, F: Service> Ring<S, F> {
 
 /// A stock listener, its socket (for `ppoll`) and its service (for the notifier count).
 pub(super) struct StockBell {
-    pub(super) listener: Listener<ipc::Service>,
+    pub(super) listener: Listener<IpcPooled>,
     pub(super) fd: i32,
-    pub(super) service: EventService<ipc::Service>,
+    pub(super) service: EventService<IpcPooled>,
 }
 
 /// A futex listener and its service (for the notifier count).
