@@ -19,6 +19,15 @@ pub fn domain_from_env() -> String {
         .unwrap_or_else(|| DEFAULT_DOMAIN.to_string())
 }
 
+/// How many connections of publishers that left, with samples not yet taken, a subscriber
+/// keeps (iceoryx2's default: 128). Every `receive` walks the subscriber's whole connection
+/// table, these slots included: about 1000 instructions per call with 128, in each wait of
+/// both sides. A connection never holds a sample borrowed by armhil (each is copied out and
+/// released at once), so when more publishers leave with samples unread than this, the
+/// oldest connection's samples are dropped: those of a long-dead peer, stale anyway. A local
+/// setting of each subscriber: peers with other values meet.
+pub const EXPIRED_CONNECTIONS: usize = 4;
+
 /// The iceoryx2 configuration of `domain` (letters, digits and '_', at most 32 characters).
 pub fn domain_config(domain: &str) -> Result<Config, String> {
     if domain.is_empty()
@@ -34,6 +43,10 @@ pub fn domain_config(domain: &str) -> Result<Config, String> {
     let mut config = Config::default();
     config.global.prefix = FileName::new(domain.as_bytes())
         .map_err(|e| format!("iceoryx2 domain {domain:?}: {e:?}"))?;
+    config
+        .defaults
+        .publish_subscribe
+        .subscriber_expired_connection_buffer = EXPIRED_CONNECTIONS;
     Ok(config)
 }
 

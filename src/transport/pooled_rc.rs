@@ -25,7 +25,8 @@ use std::alloc::{alloc, dealloc, handle_alloc_error, Layout};
 use iceoryx2_bb_elementary_traits::testing::abandonable::Abandonable;
 use iceoryx2_cal::arc_sync_policy::{ArcSyncPolicy, ArcSyncPolicyCreationError, LockGuard};
 
-/// Size of a pooled block, bytes (a loan's bookkeeping, with its count, takes 48).
+/// Size of a pooled block, bytes (a loan's bookkeeping, iceoryx2 0.10's
+/// `ChunkMutInnerSharedState`, takes 32, and its count 8).
 pub const BLOCK_BYTES: usize = 128;
 /// Alignment of a pooled block, bytes.
 const BLOCK_ALIGN: usize = 16;
