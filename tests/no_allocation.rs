@@ -144,40 +144,36 @@ fn plant_step_and_controller_update_do_not_allocate() {
 /// reuses it).
 #[test]
 fn a_round_trip_over_the_wire_does_not_allocate() {
-    let domain = format!("noalloc{}_", std::process::id());
-    {
-        let plant = PlantEndpoint::open(&domain, "noalloc", 0, 6).unwrap();
-        let controller = ControllerEndpoint::open(&domain, "noalloc", 0, Some(6)).unwrap();
-        let round_trip = |seq: u64| {
-            let q = [0.1 * seq as f64; 6];
-            let state =
-                StateSample::new(seq, seq as f64 * 1e-3, &q, &[0.0; 6], plant_flags::RUNNING);
-            let deadline = plant.publish_state(state).unwrap() + 1_000_000_000;
-            let (got, _) = controller
-                .wait_state(Some(seq - 1), deadline, false)
-                .sample
-                .expect("the state arrives");
-            controller
-                .publish_torque(TorqueSample::answer(got.seq, &[1.0; 6], 0))
-                .unwrap();
-            let answer = plant.wait_torque(seq, deadline, false);
-            assert_eq!(answer.sample.map(|(t, _)| t.seq), Some(seq));
-            plant.discard_queued_torques(seq + 1);
-        };
-        for seq in 1..=50 {
-            round_trip(seq); // the first loans take their blocks
-        }
-        let before = allocations();
-        for seq in 51..=2050 {
-            round_trip(seq);
-        }
-        let after = allocations();
-        assert_eq!(
-            after - before,
-            0,
-            "2000 round trips allocated {} times",
-            after - before
-        );
+    let domain = common::OwnedDomain(format!("noalloc{}_", std::process::id()));
+    let plant = PlantEndpoint::open(&domain.0, "noalloc", 0, 6).unwrap();
+    let controller = ControllerEndpoint::open(&domain.0, "noalloc", 0, Some(6)).unwrap();
+    let round_trip = |seq: u64| {
+        let q = [0.1 * seq as f64; 6];
+        let state = StateSample::new(seq, seq as f64 * 1e-3, &q, &[0.0; 6], plant_flags::RUNNING);
+        let deadline = plant.publish_state(state).unwrap() + 1_000_000_000;
+        let (got, _) = controller
+            .wait_state(Some(seq - 1), deadline, false)
+            .sample
+            .expect("the state arrives");
+        controller
+            .publish_torque(TorqueSample::answer(got.seq, &[1.0; 6], 0))
+            .unwrap();
+        let answer = plant.wait_torque(seq, deadline, false);
+        assert_eq!(answer.sample.map(|(t, _)| t.seq), Some(seq));
+        plant.discard_queued_torques(seq + 1);
+    };
+    for seq in 1..=50 {
+        round_trip(seq); // the first loans take their blocks
     }
-    common::domain::remove_domain(&domain);
+    let before = allocations();
+    for seq in 51..=2050 {
+        round_trip(seq);
+    }
+    let after = allocations();
+    assert_eq!(
+        after - before,
+        0,
+        "2000 round trips allocated {} times",
+        after - before
+    );
 }

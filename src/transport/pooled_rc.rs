@@ -27,7 +27,7 @@ use iceoryx2_cal::arc_sync_policy::{ArcSyncPolicy, ArcSyncPolicyCreationError, L
 
 /// Size of a pooled block, bytes (a loan's bookkeeping, iceoryx2 0.10's
 /// `ChunkMutInnerSharedState`, takes 32, and its count 8).
-pub const BLOCK_BYTES: usize = 128;
+const BLOCK_BYTES: usize = 128;
 /// Alignment of a pooled block, bytes.
 const BLOCK_ALIGN: usize = 16;
 const BLOCK: Layout = match Layout::from_size_align(BLOCK_BYTES, BLOCK_ALIGN) {

@@ -12,17 +12,17 @@ use core::fmt::Debug;
 
 use iceoryx2_bb_elementary_traits::testing::abandonable::Abandonable;
 use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
-use iceoryx2_cal::shm_allocator::bump_allocator::BumpAllocator;
-use iceoryx2_cal::shm_allocator::pool_allocator::PoolAllocator;
-
-use super::pooled_rc::PooledRc;
 use iceoryx2_cal::arc_sync_policy::{
     mutex_protected::MutexProtected, single_threaded::SingleThreaded,
 };
+use iceoryx2_cal::shm_allocator::bump_allocator::BumpAllocator;
+use iceoryx2_cal::shm_allocator::pool_allocator::PoolAllocator;
 use iceoryx2_cal::{
     bag, dynamic_storage, event, hash, monitoring, reactor, resizable_shared_memory, serialize,
     shared_memory, static_storage, zero_copy_connection,
 };
+
+use super::pooled_rc::PooledRc;
 
 /// One service type: `ipc`'s building blocks, the given event trigger and the given
 /// thread-safety policy of the ports.

@@ -17,6 +17,17 @@ use armhil::dynamics::JointVector;
 use armhil::model::RobotModel;
 use armhil::rng::Rng;
 
+/// A test's own iceoryx2 domain, removed ([`domain::remove_domain`]) when the guard is
+/// dropped, also when the test panics. Bind it before the test's endpoints, so that it drops
+/// after them (locals drop in reverse order).
+pub struct OwnedDomain(pub String);
+
+impl Drop for OwnedDomain {
+    fn drop(&mut self) {
+        domain::remove_domain(&self.0);
+    }
+}
+
 /// `tests/data/`: the Pinocchio reference data, vendored (see its README.md).
 pub fn reference_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data")
