@@ -1,5 +1,5 @@
-//! The hot dynamics functions, the plant step, the controller update and a round trip over
-//! the wire never touch the heap once set up (a counting global allocator; counts are per
+//! The hot dynamics functions, the plant step, the controller update, a round trip over the
+//! wire and a relay's publish (armhil-bridge) never touch the heap once set up (a counting global allocator; counts are per
 //! thread, so parallel tests do not mix).
 
 mod common;
@@ -13,7 +13,8 @@ use armhil::control::{
 use armhil::dynamics::{self, euler_lagrange, JointVector, Workspace};
 use armhil::plant::{EndStops, Plant, PlantOptions, SensorOptions};
 use armhil::rng::Rng;
-use armhil::transport::{ControllerEndpoint, PlantEndpoint};
+use armhil::timing::monotonic_ns;
+use armhil::transport::{self, ControllerEndpoint, PlantEndpoint};
 use armhil::wire::{plant_flags, StateSample, TorqueSample};
 
 struct CountingAllocator;
@@ -175,5 +176,53 @@ fn a_round_trip_over_the_wire_does_not_allocate() {
         0,
         "2000 round trips allocated {} times",
         after - before
+    );
+}
+
+#[test]
+fn a_relay_publishes_into_the_local_domain_without_allocating() {
+    let domain = common::OwnedDomain(format!("noallocrelay{}_", std::process::id()));
+    let plant = PlantEndpoint::open(&domain.0, "relay", 0, 6).unwrap();
+    // The plant-side bridge's torque publisher, shared by Zenoh's receive threads.
+    let outbound = transport::outbound_torques(&domain.0, "relay", "armhil-bridge.relay.in")
+        .expect("the relay's publisher opens");
+    let torque = |seq: u64| TorqueSample::answer(seq, &[1.0; 6], 0);
+    let relay = |seq: u64| {
+        outbound.publish(torque(seq)).unwrap();
+        let got = plant.wait_torque(seq, monotonic_ns() + 1_000_000_000, false);
+        assert_eq!(got.sample.map(|(t, _)| t.seq), Some(seq));
+        plant.discard_queued_torques(seq + 1);
+    };
+    for seq in 1..=50 {
+        relay(seq); // the first loans take their blocks
+    }
+    let before = allocations();
+    for seq in 51..=2050 {
+        relay(seq);
+    }
+    let on_this_thread = allocations() - before;
+    // Another thread (Zenoh's receive threads take turns) reuses the blocks freed here from
+    // its first publish on.
+    let on_another_thread = std::thread::scope(|s| {
+        s.spawn(|| {
+            let before = allocations();
+            for seq in 2051..=3050 {
+                outbound.publish(torque(seq)).unwrap();
+            }
+            allocations() - before
+        })
+        .join()
+        .unwrap()
+    });
+    assert_eq!(
+        (on_this_thread, on_another_thread),
+        (0, 0),
+        "2000 relayed samples on one thread, then 1000 on another, allocated that often"
+    );
+    let got = plant.wait_torque(3050, monotonic_ns() + 1_000_000_000, false);
+    assert_eq!(
+        got.sample.map(|(t, _)| t.seq),
+        Some(3050),
+        "the last one arrives"
     );
 }

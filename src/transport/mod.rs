@@ -6,9 +6,11 @@
 //! With `busy_poll` a side spins on its subscriber instead (for a dedicated core; never under
 //! SCHED_FIFO, which the kernel throttles).
 
+mod block_pool;
 mod domain;
 mod futex_event;
 mod liveness;
+mod pooled_arc;
 mod pooled_rc;
 mod relay;
 mod service_types;
@@ -24,7 +26,7 @@ pub use relay::{
     hold_presence, inbound_states, inbound_torques, outbound_states, outbound_torques, Inbound,
     Outbound, Presence,
 };
-pub use service_types::{Futex, FutexThreadsafe, IpcPooled};
+pub use service_types::{Futex, FutexThreadsafe, IpcPooled, IpcPooledThreadsafe};
 pub use wakeup::{futex_domain_config, Wakeup};
 use wakeup::{Bell, FutexBell, Ring, StockBell};
 
@@ -93,7 +95,7 @@ pub enum TransportSetupError {
 }
 
 /// A node of service type `S` in `domain`: [`IpcPooled`] for the endpoints (one thread
-/// each; `ipc` whose loans allocate nothing), `ipc_threadsafe::Service` where ports are
+/// each; `ipc` whose loans allocate nothing), [`IpcPooledThreadsafe`] where ports are
 /// shared between threads (the bridge). Both use `ipc`'s shared memory and sockets: peers of
 /// either type, and raw `ipc` peers, meet.
 fn node<S: Service>(name: &str, domain: &str) -> Result<Node<S>, TransportSetupError> {

@@ -4,36 +4,25 @@
 //! iceoryx2 0.10 wraps each loaned sample's bookkeeping in its service type's
 //! `ArcThreadSafetyPolicy` (for `ipc::Service` an `Rc`): one heap allocation per published
 //! sample, inside the plant's 1 kHz loop and the controller's. [`PooledRc`] is the same
-//! shared, single-threaded ownership, but a block of at most [`BLOCK_BYTES`] goes back to its
+//! shared, single-threaded ownership, but its block ([`block_pool`]) goes back to its
 //! thread's free list when the last owner drops it, and the next `new` of that thread takes
 //! it from there. After the first loan of a thread, loan after loan reuses one block: no
 //! allocator call. Larger values (port states, created once at setup) get a block of their
 //! own from the allocator, as with `Rc`.
 //!
-//! The free list is intrusive (a free block's first word links the next one), so a free
-//! never allocates either. `PooledRc` is neither `Send` nor `Sync`, so a block is always
-//! freed on the thread that took it; a thread's list is returned to the allocator when the
-//! thread exits.
+//! `PooledRc` is neither `Send` nor `Sync`, so a block is always freed on the thread that
+//! took it; a thread's list is returned to the allocator when the thread exits.
 
-use core::cell::Cell;
+use core::cell::{Cell, RefCell};
 use core::fmt::Debug;
 use core::marker::PhantomData;
 use core::ops::Deref;
 use core::ptr::NonNull;
-use std::alloc::{alloc, dealloc, handle_alloc_error, Layout};
 
 use iceoryx2_bb_elementary_traits::testing::abandonable::Abandonable;
 use iceoryx2_cal::arc_sync_policy::{ArcSyncPolicy, ArcSyncPolicyCreationError, LockGuard};
 
-/// Size of a pooled block, bytes (a loan's bookkeeping, iceoryx2 0.10's
-/// `ChunkMutInnerSharedState`, takes 32, and its count 8).
-const BLOCK_BYTES: usize = 128;
-/// Alignment of a pooled block, bytes.
-const BLOCK_ALIGN: usize = 16;
-const BLOCK: Layout = match Layout::from_size_align(BLOCK_BYTES, BLOCK_ALIGN) {
-    Ok(layout) => layout,
-    Err(_) => panic!("a valid block layout"),
-};
+use super::block_pool::{self, FreeList};
 
 /// The count and the value, in one block.
 struct Shared<T> {
@@ -41,30 +30,17 @@ struct Shared<T> {
     value: T,
 }
 
-/// A free block: its first word links the next.
-struct FreeBlock {
-    next: *mut FreeBlock,
-}
-
 /// This thread's free blocks; returned to the allocator when the thread exits.
-struct FreeList(Cell<*mut FreeBlock>);
+struct ThreadFreeList(RefCell<FreeList>);
 
-impl Drop for FreeList {
+impl Drop for ThreadFreeList {
     fn drop(&mut self) {
-        let mut block = self.0.replace(core::ptr::null_mut());
-        while !block.is_null() {
-            // SAFETY: every block on the list came from `alloc(BLOCK)` and is unused.
-            unsafe {
-                let next = (*block).next;
-                dealloc(block.cast(), BLOCK);
-                block = next;
-            }
-        }
+        self.0.get_mut().release();
     }
 }
 
 thread_local! {
-    static FREE: FreeList = const { FreeList(Cell::new(core::ptr::null_mut())) };
+    static FREE: ThreadFreeList = const { ThreadFreeList(RefCell::new(FreeList::new())) };
 }
 
 /// Shared ownership of a `T`, one thread only (iceoryx2's `SingleThreaded`, `Rc` inside),
@@ -78,8 +54,7 @@ pub struct PooledRc<T> {
 
 impl<T> PooledRc<T> {
     /// Whether `Shared<T>` fits a pooled block (decided per type, at compile time).
-    const POOLED: bool = Layout::new::<Shared<T>>().size() <= BLOCK_BYTES
-        && Layout::new::<Shared<T>>().align() <= BLOCK_ALIGN;
+    const POOLED: bool = block_pool::fits::<Shared<T>>();
 
     fn shared(&self) -> &Shared<T> {
         // SAFETY: the block lives while an owner (this one) does.
@@ -88,27 +63,10 @@ impl<T> PooledRc<T> {
 
     /// A block for a `Shared<T>`: this thread's next free one, else a new one.
     fn take_block() -> NonNull<Shared<T>> {
-        if Self::POOLED {
-            let reused = FREE
-                .try_with(|free| {
-                    let block = free.0.get();
-                    if !block.is_null() {
-                        // SAFETY: a block on the list is unused and starts with its link.
-                        free.0.set(unsafe { (*block).next });
-                    }
-                    block
-                })
-                .unwrap_or(core::ptr::null_mut());
-            if let Some(block) = NonNull::new(reused) {
-                return block.cast();
-            }
-        }
-        let layout = Self::layout();
-        // SAFETY: the layout has a non-zero size (it holds the count).
-        let block = unsafe { alloc(layout) };
-        NonNull::new(block)
-            .unwrap_or_else(|| handle_alloc_error(layout))
-            .cast()
+        let reused = Self::POOLED
+            .then(|| FREE.try_with(|free| free.0.try_borrow_mut().ok()?.pop()))
+            .and_then(|taken| taken.ok().flatten());
+        reused.unwrap_or_else(block_pool::allocate)
     }
 
     /// Gives an emptied block back: to this thread's list, or to the allocator.
@@ -116,27 +74,21 @@ impl<T> PooledRc<T> {
     /// # Safety
     /// `block` came from [`Self::take_block`] and its value has been dropped or abandoned.
     unsafe fn give_back(block: NonNull<Shared<T>>) {
-        let block = block.as_ptr().cast::<FreeBlock>();
         if Self::POOLED {
-            let pushed = FREE.try_with(|free| {
-                // SAFETY: the block is unused and at least a pointer in size and alignment.
-                unsafe { block.write(FreeBlock { next: free.0.get() }) };
-                free.0.set(block);
+            let pushed = FREE.try_with(|free| match free.0.try_borrow_mut() {
+                // SAFETY: a pooled block whose value is gone (the contract).
+                Ok(mut list) => {
+                    unsafe { list.push(block) };
+                    true
+                }
+                Err(_) => false,
             });
-            if pushed.is_ok() {
+            if pushed == Ok(true) {
                 return;
             }
         }
-        // SAFETY: allocated with this layout in `take_block`.
-        unsafe { dealloc(block.cast(), Self::layout()) };
-    }
-
-    fn layout() -> Layout {
-        if Self::POOLED {
-            BLOCK
-        } else {
-            Layout::new::<Shared<T>>()
-        }
+        // SAFETY: a block of `take_block`, unused.
+        unsafe { block_pool::deallocate(block) };
     }
 }
 

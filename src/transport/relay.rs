@@ -13,8 +13,8 @@ use iceoryx2::prelude::*;
 
 use super::wakeup::{Bell, Ring};
 use super::{
-    publisher, subscriber, Futex, FutexThreadsafe, IpcPooled, Services, TransportSetupError,
-    WireError,
+    publisher, subscriber, Futex, FutexThreadsafe, IpcPooled, IpcPooledThreadsafe, Services,
+    TransportSetupError, WireError,
 };
 use crate::wire::{StateSample, TorqueSample};
 
@@ -26,12 +26,12 @@ pub struct Inbound<T: std::fmt::Debug + ZeroCopySend + 'static> {
 }
 
 /// Samples to the local peer: a publisher and the notifier that wakes the peer. Thread-safe
-/// (`ipc_threadsafe`: its own state behind a mutex of this process's, never shared with the
-/// peer), so that Zenoh's receive thread publishes a sample the moment it arrives.
+/// ([`IpcPooledThreadsafe`]: its own state behind a mutex of this process's, never shared
+/// with the peer), so that Zenoh's receive thread publishes a sample the moment it arrives.
 pub struct Outbound<T: std::fmt::Debug + ZeroCopySend + 'static> {
-    _nodes: (Node<ipc_threadsafe::Service>, Node<FutexThreadsafe>),
-    publisher: Publisher<ipc_threadsafe::Service, T, ()>,
-    ring: Ring<ipc_threadsafe::Service, FutexThreadsafe>,
+    _nodes: (Node<IpcPooledThreadsafe>, Node<FutexThreadsafe>),
+    publisher: Publisher<IpcPooledThreadsafe, T, ()>,
+    ring: Ring<IpcPooledThreadsafe, FutexThreadsafe>,
 }
 
 /// The plant's states, on the plant's host (woken as armhil's controllers are: futex).
@@ -75,7 +75,7 @@ pub fn outbound_torques(
     prefix: &str,
     node_name: &str,
 ) -> Result<Outbound<TorqueSample>, TransportSetupError> {
-    let sv = Services::<ipc_threadsafe::Service, FutexThreadsafe>::open(domain, prefix, node_name)?;
+    let sv = Services::<IpcPooledThreadsafe, FutexThreadsafe>::open(domain, prefix, node_name)?;
     let taken = TransportSetupError::SecondController {
         prefix: prefix.to_string(),
     };
@@ -93,7 +93,7 @@ pub fn outbound_states(
     prefix: &str,
     node_name: &str,
 ) -> Result<Outbound<StateSample>, TransportSetupError> {
-    let sv = Services::<ipc_threadsafe::Service, FutexThreadsafe>::open(domain, prefix, node_name)?;
+    let sv = Services::<IpcPooledThreadsafe, FutexThreadsafe>::open(domain, prefix, node_name)?;
     let taken = TransportSetupError::SecondPlant {
         prefix: prefix.to_string(),
     };

@@ -3,6 +3,9 @@
 //!   instead of `Rc`), so that a loan allocates nothing. Everything in shared memory and every
 //!   socket is `ipc`'s: raw `ipc` peers meet it in the same domain. The endpoints' samples and
 //!   stock wake-ups use it.
+//! - [`IpcPooledThreadsafe`]: the same for ports that threads share (`ipc_threadsafe` with
+//!   [`PooledArc`](super::pooled_arc::PooledArc) instead of an `Arc` and a mutex per value):
+//!   the bridge's outbound samples and stock wake-ups.
 //! - [`Futex`], [`FutexThreadsafe`]: the event trigger
 //!   ([`FutexEvent`](super::futex_event::FutexEvent) instead of a Unix datagram socket). Only
 //!   the wake-up services (`state_ready`, `torque_ready`) use them, in a domain of their own
@@ -22,6 +25,7 @@ use iceoryx2_cal::{
     shared_memory, static_storage, zero_copy_connection,
 };
 
+use super::pooled_arc::PooledArc;
 use super::pooled_rc::PooledRc;
 
 /// One service type: `ipc`'s building blocks, the given event trigger and the given
@@ -64,6 +68,14 @@ ipc_service!(
     IpcPooled,
     event::recommended::Ipc,
     PooledRc
+);
+
+ipc_service!(
+    /// `ipc` whose loans allocate nothing, ports shared between threads behind a mutex of
+    /// this process's (the bridge's Zenoh callbacks).
+    IpcPooledThreadsafe,
+    event::recommended::Ipc,
+    PooledArc
 );
 
 ipc_service!(
