@@ -45,57 +45,51 @@ fn ids(
 
 #[test]
 fn notifications_are_kept_until_taken_and_never_invented() {
-    let domain = format!("fxev{}_", std::process::id());
-    {
-        let (_node, listener, notifier) = ports::<Futex>(&domain);
+    let domain = common::OwnedDomain(format!("fxev{}_", std::process::id()));
+    let (_node, listener, notifier) = ports::<Futex>(&domain.0);
 
-        // Nothing pending: a short wait ends empty.
-        let mut got = Vec::new();
-        listener
-            .timed_wait(ids(&mut got), Duration::from_millis(20))
-            .unwrap();
-        assert!(got.is_empty(), "{got:?}");
+    // Nothing pending: a short wait ends empty.
+    let mut got = Vec::new();
+    listener
+        .timed_wait(ids(&mut got), Duration::from_millis(20))
+        .unwrap();
+    assert!(got.is_empty(), "{got:?}");
 
-        // A notification before the wait is not lost, and is taken once.
-        notifier.notify().unwrap();
-        notifier.notify().unwrap();
-        listener
-            .timed_wait(ids(&mut got), Duration::from_secs(5))
-            .unwrap();
-        assert_eq!(got, vec![READY]);
-        got.clear();
-        listener.try_wait(ids(&mut got)).unwrap();
-        assert!(got.is_empty(), "{got:?}");
-    }
-    common::domain::remove_domain(&domain);
+    // A notification before the wait is not lost, and is taken once.
+    notifier.notify().unwrap();
+    notifier.notify().unwrap();
+    listener
+        .timed_wait(ids(&mut got), Duration::from_secs(5))
+        .unwrap();
+    assert_eq!(got, vec![READY]);
+    got.clear();
+    listener.try_wait(ids(&mut got)).unwrap();
+    assert!(got.is_empty(), "{got:?}");
 }
 
 #[test]
 fn a_sleeping_listener_is_woken_by_another_thread() {
-    let domain = format!("fxwake{}_", std::process::id());
-    {
-        let (_node, listener, notifier) = ports::<FutexThreadsafe>(&domain);
-        for _ in 0..50 {
-            let notify = std::thread::scope(|scope| {
-                let waker = scope.spawn(|| {
-                    std::thread::sleep(Duration::from_millis(2));
-                    notifier.notify().unwrap();
-                });
-                let started = Instant::now();
-                let mut got = Vec::new();
-                // Returns early only when woken (or spuriously: then again).
-                while got.is_empty() && started.elapsed() < Duration::from_secs(30) {
-                    listener
-                        .timed_wait(ids(&mut got), Duration::from_secs(30))
-                        .unwrap();
-                }
-                waker.join().unwrap();
-                (got, started.elapsed())
+    let domain = common::OwnedDomain(format!("fxwake{}_", std::process::id()));
+    let (_node, listener, notifier) = ports::<FutexThreadsafe>(&domain.0);
+    for _ in 0..50 {
+        let notify = std::thread::scope(|scope| {
+            let waker = scope.spawn(|| {
+                std::thread::sleep(Duration::from_millis(2));
+                notifier.notify().unwrap();
             });
-            assert_eq!(notify.0, vec![READY]);
-            // Woken, not timed out (the timeout is 30 s).
-            assert!(notify.1 < Duration::from_secs(20), "{:?}", notify.1);
-        }
+            let started = Instant::now();
+            let mut got = Vec::new();
+            // Returns early only when woken (or spuriously: then again).
+            while got.is_empty() && started.elapsed() < Duration::from_secs(30) {
+                listener
+                    .timed_wait(ids(&mut got), Duration::from_secs(30))
+                    .unwrap();
+            }
+            waker.join().unwrap();
+            (got, started.elapsed())
+        });
+        assert_eq!(notify.0, vec![READY]);
+        // Woken, not timed out (the timeout is 30 s).
+        assert!(notify.1 < Duration::from_secs(20), "{:?}", notify.1);
     }
-    common::domain::remove_domain(&domain);
 }
