@@ -235,6 +235,14 @@ mod tests {
     // SAFETY (test only): the Cell is only touched with the value's lock held.
     unsafe impl Send for Counted {}
 
+    /// The process's list is shared by this module's tests, which run in parallel: each
+    /// holds this while it takes and frees blocks, so that none takes another's.
+    static ONE_AT_A_TIME: StdMutex<()> = StdMutex::new(());
+
+    fn one_at_a_time() -> StdMutexGuard<'static, ()> {
+        ONE_AT_A_TIME.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+
     fn counted(value: u64) -> (PooledArc<Counted>, Arc<AtomicU32>) {
         let drops = Arc::new(AtomicU32::new(0));
         let shared = PooledArc::new(Counted(drops.clone(), Cell::new(value))).unwrap();
@@ -243,6 +251,7 @@ mod tests {
 
     #[test]
     fn the_value_is_dropped_once_with_its_last_owner_on_any_thread() {
+        let _serial = one_at_a_time();
         let (first, drops) = counted(7);
         let second = first.clone();
         std::thread::spawn(move || drop(first)).join().unwrap();
@@ -258,6 +267,7 @@ mod tests {
 
     #[test]
     fn the_lock_excludes_other_threads_and_is_recursive() {
+        let _serial = one_at_a_time();
         let (shared, _) = counted(0);
         std::thread::scope(|s| {
             for _ in 0..2 {
@@ -275,16 +285,17 @@ mod tests {
 
     #[test]
     fn a_block_freed_on_one_thread_serves_the_next_loan_of_another() {
-        // Other tests of this binary share the process's list, so look for the block among
-        // a few new ones instead of expecting it first.
+        let _serial = one_at_a_time();
         let (first, _) = counted(1);
         let address = first.shared.as_ptr() as usize;
         std::thread::spawn(move || drop(first)).join().unwrap();
-        let taken: Vec<_> = (0..64).map(|k| counted(k).0).collect();
-        assert!(
-            taken.iter().any(|t| t.shared.as_ptr() as usize == address),
-            "the freed block was not reused"
+        let (second, _) = counted(2);
+        assert_eq!(
+            second.shared.as_ptr() as usize,
+            address,
+            "the block was not reused"
         );
+        assert_eq!(second.lock().1.get(), 2);
     }
 
     #[derive(Debug)]
@@ -296,6 +307,7 @@ mod tests {
 
     #[test]
     fn a_large_value_gets_a_block_of_its_own() {
+        let _serial = one_at_a_time();
         const { assert!(!PooledArc::<Large>::POOLED && PooledArc::<Counted>::POOLED) };
         let big = PooledArc::new(Large([3; 40])).unwrap();
         let copy = big.clone();
