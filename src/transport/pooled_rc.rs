@@ -63,9 +63,13 @@ impl<T> PooledRc<T> {
 
     /// A block for a `Shared<T>`: this thread's next free one, else a new one.
     fn take_block() -> NonNull<Shared<T>> {
-        let reused = Self::POOLED
-            .then(|| FREE.try_with(|free| free.0.try_borrow_mut().ok()?.pop()))
-            .and_then(|taken| taken.ok().flatten());
+        let reused = if Self::POOLED {
+            FREE.try_with(|free| free.0.try_borrow_mut().ok()?.pop())
+                .ok()
+                .flatten()
+        } else {
+            None
+        };
         reused.unwrap_or_else(block_pool::allocate)
     }
 
@@ -76,8 +80,8 @@ impl<T> PooledRc<T> {
     unsafe fn give_back(block: NonNull<Shared<T>>) {
         if Self::POOLED {
             let pushed = FREE.try_with(|free| match free.0.try_borrow_mut() {
-                // SAFETY: a pooled block whose value is gone (the contract).
                 Ok(mut list) => {
+                    // SAFETY: a pooled block whose value is gone (the contract).
                     unsafe { list.push(block) };
                     true
                 }
