@@ -140,6 +140,27 @@ fn plant_step_and_controller_update_do_not_allocate() {
     );
 }
 
+/// Allocations made by 2000 calls of `step` (seq 51 to 2050) on this thread, after 50 calls
+/// that warm it up (the first loans take their blocks).
+fn steady_state_allocations(mut step: impl FnMut(u64)) -> usize {
+    for seq in 1..=50 {
+        step(seq);
+    }
+    let before = allocations();
+    for seq in 51..=2050 {
+        step(seq);
+    }
+    allocations() - before
+}
+
+/// The plant takes torque `seq` before `deadline_ns` (asserted) and drops any queued after
+/// it, as its tick does.
+fn plant_takes_torque(plant: &PlantEndpoint, seq: u64, deadline_ns: u64) {
+    let answer = plant.wait_torque(seq, deadline_ns, false);
+    assert_eq!(answer.sample.map(|(t, _)| t.seq), Some(seq));
+    plant.discard_queued_torques(seq + 1);
+}
+
 /// The 1 kHz exchange of both sides, as the plant and a controller make it (iceoryx2 0.10's
 /// stock `ipc` service allocates an `Rc` per loaned sample; the endpoints' service type
 /// reuses it).
@@ -159,24 +180,10 @@ fn a_round_trip_over_the_wire_does_not_allocate() {
         controller
             .publish_torque(TorqueSample::answer(got.seq, &[1.0; 6], 0))
             .unwrap();
-        let answer = plant.wait_torque(seq, deadline, false);
-        assert_eq!(answer.sample.map(|(t, _)| t.seq), Some(seq));
-        plant.discard_queued_torques(seq + 1);
+        plant_takes_torque(&plant, seq, deadline);
     };
-    for seq in 1..=50 {
-        round_trip(seq); // the first loans take their blocks
-    }
-    let before = allocations();
-    for seq in 51..=2050 {
-        round_trip(seq);
-    }
-    let after = allocations();
-    assert_eq!(
-        after - before,
-        0,
-        "2000 round trips allocated {} times",
-        after - before
-    );
+    let allocated = steady_state_allocations(round_trip);
+    assert_eq!(allocated, 0, "2000 round trips allocated {allocated} times");
 }
 
 #[test]
@@ -187,20 +194,10 @@ fn a_relay_publishes_into_the_local_domain_without_allocating() {
     let outbound = transport::outbound_torques(&domain.0, "relay", "armhil-bridge.relay.in")
         .expect("the relay's publisher opens");
     let torque = |seq: u64| TorqueSample::answer(seq, &[1.0; 6], 0);
-    let relay = |seq: u64| {
+    let on_this_thread = steady_state_allocations(|seq| {
         outbound.publish(torque(seq)).unwrap();
-        let got = plant.wait_torque(seq, monotonic_ns() + 1_000_000_000, false);
-        assert_eq!(got.sample.map(|(t, _)| t.seq), Some(seq));
-        plant.discard_queued_torques(seq + 1);
-    };
-    for seq in 1..=50 {
-        relay(seq); // the first loans take their blocks
-    }
-    let before = allocations();
-    for seq in 51..=2050 {
-        relay(seq);
-    }
-    let on_this_thread = allocations() - before;
+        plant_takes_torque(&plant, seq, monotonic_ns() + 1_000_000_000);
+    });
     // Another thread (Zenoh's receive threads take turns) reuses the blocks freed here from
     // its first publish on.
     let on_another_thread = std::thread::scope(|s| {

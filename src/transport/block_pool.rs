@@ -13,8 +13,9 @@ use core::ptr::NonNull;
 use std::alloc::{alloc, dealloc, handle_alloc_error};
 
 /// Size of a pooled block, bytes (a loan's bookkeeping, iceoryx2 0.10's
-/// `ChunkMutInnerSharedState`, takes 32 bytes; behind iceoryx2's process-local mutex and a
-/// count, 104).
+/// `ChunkMutInnerSharedState`, takes 32 bytes; with a count, and for `PooledArc` iceoryx2's
+/// process-local mutex beside it, it fits: tests/no_allocation.rs would count an allocation
+/// per loan otherwise).
 const BLOCK_BYTES: usize = 128;
 /// Alignment of a pooled block, bytes.
 const BLOCK_ALIGN: usize = 16;
