@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::dynamics::JointVector;
-use crate::record::{Recorder, Row, RunFolder, SummaryAccumulator, TickRecord};
+use crate::record::{Recorder, Row, RunFolder, SummaryAccumulator, TickRecord, WhenFull};
 use crate::scenario::{HilConfig, HilMode, MissPolicy, PlantSide};
 use crate::timing::{self, monotonic_ns, RtGuard, RtOptions, TickWait};
 use crate::transport::{self, PeerState, PlantEndpoint, TorqueWait};
@@ -174,7 +174,12 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
                 return Err(e);
             }
         };
-        let recorder = match Recorder::<N>::start(&csv, &comment, with_reference, view) {
+        // Lockstep has no deadline: the loop waits for the writer rather than drop a row.
+        let when_full = match hil.mode {
+            HilMode::Lockstep => WhenFull::Wait,
+            HilMode::Realtime => WhenFull::Drop,
+        };
+        let recorder = match Recorder::<N>::start(&csv, &comment, with_reference, view, when_full) {
             Ok(r) => r,
             Err(e) => {
                 folder.abandon(&RECORDINGS);

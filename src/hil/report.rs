@@ -320,6 +320,12 @@ impl HilReport {
         }
         if let Some(e) = &self.recording_error {
             failures.push(format!("recording failed: {e}"));
+        } else if self.rows_dropped > 0 {
+            failures.push(format!(
+                "the recording is incomplete: {} of {} rows dropped (the recorder fell behind the loop)",
+                self.rows_dropped,
+                self.rows_written + self.rows_dropped
+            ));
         }
         if let Some(e) = &self.output_error {
             failures.push(format!("report files failed: {e}"));
@@ -474,5 +480,76 @@ impl HilReport {
                 source: std::io::Error::other(e),
             },
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics::JointVector;
+    use crate::plant::FaultCounters;
+    use crate::record::SummaryAccumulator;
+
+    /// The report of a clean 10-tick run whose recording is `recording`.
+    fn report_with(recording: RecordingSummary) -> HilReport {
+        let counters = TickCounters {
+            ticks: 10,
+            answered: 10,
+            ..TickCounters::default()
+        };
+        let plant = SummaryAccumulator::<6>::new()
+            .finish(&FaultCounters::default(), &JointVector::<6>::zeros());
+        HilReport::new(
+            "test",
+            "test",
+            &HilConfig::default(),
+            1e-3,
+            &counters,
+            &LatencySet::new(),
+            plant,
+            recording,
+            RtGuard::default(),
+            0.01,
+        )
+    }
+
+    fn recording(rows_written: u64, rows_dropped: u64) -> RecordingSummary {
+        RecordingSummary {
+            path: "trajectory.csv".into(),
+            rows_written,
+            rows_dropped,
+            error: None,
+        }
+    }
+
+    #[test]
+    fn a_complete_recording_passes() {
+        let report = report_with(recording(10, 0));
+        assert_eq!(report.verdict, Verdict::Pass, "{:?}", report.failures);
+        assert!(report.passed);
+    }
+
+    #[test]
+    fn a_recording_that_dropped_rows_fails_the_run_and_says_how_many() {
+        let report = report_with(recording(7, 3));
+        assert_eq!(report.verdict, Verdict::Fail);
+        assert!(!report.passed);
+        assert_eq!(
+            report.failures,
+            ["the recording is incomplete: 3 of 10 rows dropped (the recorder fell behind the loop)"]
+        );
+        assert!(report.text().contains("verdict: FAIL"), "{}", report.text());
+    }
+
+    #[test]
+    fn a_failed_recording_is_one_failure_that_names_its_error() {
+        let report = report_with(RecordingSummary {
+            error: Some("trajectory.csv: No space left on device".into()),
+            ..recording(7, 3)
+        });
+        assert_eq!(
+            report.failures,
+            ["recording failed: trajectory.csv: No space left on device"]
+        );
     }
 }

@@ -9,7 +9,9 @@ mod run_folder;
 mod summary;
 
 pub use csv::{column_names, format_row, write_trajectory_csv, TrajectoryCsvWriter};
-pub use recorder::{Recorder, RecordingSummary, TickRecord, CHANNEL_CAPACITY, HIL_COLUMNS};
+pub use recorder::{
+    Recorder, RecordingSummary, TickRecord, WhenFull, CHANNEL_CAPACITY, HIL_COLUMNS,
+};
 pub use row::{Row, RunRecord};
 pub use run_folder::{
     check_usable, run_id, update_latest, RunFolder, RunFolderError, LATEST_LINK, PARTIAL_SUFFIX,

@@ -1,11 +1,17 @@
 //! The run recorder: a thread that writes every tick to CSV and to the run's view (run.mcap,
-//! and the live Foxglove server with `--live`), fed by a bounded crossbeam channel. The 1 kHz
-//! loop only `try_send`s: it never blocks on disk or network; a full channel drops the row and
-//! counts it, and the count is reported.
+//! and the live Foxglove server with `--live`), fed by a bounded crossbeam channel.
+//! - Realtime ([`WhenFull::Drop`]): the 1 kHz loop only `try_send`s, so it never blocks on
+//!   disk or network; a full channel drops the row and counts it.
+//! - Lockstep ([`WhenFull::Wait`]): there is no deadline, so the loop waits for room and no
+//!   row is lost to the loop outrunning the writer.
+//!
+//! Either way a dropped row is counted, and a run that dropped one fails (the report says so).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::thread::JoinHandle;
+
+use std::time::{Duration, Instant};
 
 use crossbeam_channel::{bounded, Sender, TrySendError};
 
@@ -14,6 +20,26 @@ use crate::view::{RunView, TickTiming};
 
 /// Capacity of the channel: 30 s of 1 kHz ticks.
 pub const CHANNEL_CAPACITY: usize = 30_000;
+
+/// How often a waiting loop looks whether the writer has made room. The writer takes about
+/// 13 µs per row, so it writes about 15 rows per look.
+const DRAIN_POLL: Duration = Duration::from_micros(200);
+
+/// A writer that has taken no row for this long is stuck (a stalled disk): a loop asked to
+/// stop gives up waiting for it.
+const STUCK_AFTER: Duration = Duration::from_millis(100);
+
+/// What [`Recorder::record`] does when the channel is full.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WhenFull {
+    /// Drop the row and count it: the loop never waits on the writer (realtime).
+    Drop,
+    /// Wait for room (lockstep, which has no deadline): until the writer has emptied half the
+    /// channel, so that a loop that outruns it hands over half a channel at a time, not one
+    /// wake-up per row. The row is dropped and counted only when the writer has failed, or
+    /// when a stop is asked for while the writer is stuck.
+    Wait,
+}
 
 /// One recorded tick: the `armhil sim` columns plus the HIL ones.
 #[derive(Clone, Copy, Debug)]
@@ -63,6 +89,7 @@ pub struct Recorder<const N: usize> {
     /// Rows written, and what failed (the message names the file).
     handle: Option<JoinHandle<(u64, Option<String>)>>,
     path: PathBuf,
+    when_full: WhenFull,
     dropped: u64,
 }
 
@@ -76,7 +103,26 @@ impl<const N: usize> Recorder<N> {
         path: &Path,
         comment: &str,
         with_reference: bool,
+        view: RunView<N>,
+        when_full: WhenFull,
+    ) -> std::io::Result<Self> {
+        Self::start_with_capacity(
+            path,
+            comment,
+            with_reference,
+            view,
+            when_full,
+            CHANNEL_CAPACITY,
+        )
+    }
+
+    fn start_with_capacity(
+        path: &Path,
+        comment: &str,
+        with_reference: bool,
         mut view: RunView<N>,
+        when_full: WhenFull,
+        capacity: usize,
     ) -> std::io::Result<Self> {
         let file = std::fs::File::create(path)?;
         let mut out = std::io::BufWriter::with_capacity(1 << 20, file);
@@ -85,7 +131,7 @@ impl<const N: usize> Recorder<N> {
         header.extend(HIL_COLUMNS.iter().map(|c| c.to_string()));
         writeln!(out, "{}", header.join(","))?;
         out.flush()?;
-        let (sender, receiver) = bounded::<TickRecord<N>>(CHANNEL_CAPACITY);
+        let (sender, receiver) = bounded::<TickRecord<N>>(capacity);
         let shown = path.display().to_string();
         let csv_error = move |e: std::io::Error| format!("{shown}: {e}");
         let handle = std::thread::Builder::new()
@@ -125,21 +171,58 @@ impl<const N: usize> Recorder<N> {
             sender: Some(sender),
             handle: Some(handle),
             path: path.to_path_buf(),
+            when_full,
             dropped: 0,
         })
     }
 
-    /// Hands a tick to the writer without blocking; counts it if it cannot be taken.
+    /// Hands a tick to the writer (without blocking, or waiting for room: see [`WhenFull`]);
+    /// counts it if it cannot be taken.
     #[inline]
     pub fn record(&mut self, tick: TickRecord<N>) {
-        if let Some(sender) = &self.sender {
+        let Some(sender) = &self.sender else {
+            return;
+        };
+        let mut tick = tick;
+        let taken = loop {
             match sender.try_send(tick) {
-                Ok(()) => {}
-                Err(TrySendError::Full(_)) | Err(TrySendError::Disconnected(_)) => {
-                    self.dropped += 1
+                Ok(()) => break true,
+                Err(TrySendError::Full(t))
+                    if self.when_full == WhenFull::Wait && self.wait_for_room(sender) =>
+                {
+                    tick = t
                 }
+                Err(TrySendError::Full(_)) | Err(TrySendError::Disconnected(_)) => break false,
             }
+        };
+        if !taken {
+            self.dropped += 1;
         }
+    }
+
+    /// Sleeps, [`DRAIN_POLL`] at a time, until the writer has emptied half the channel; false
+    /// if the writer has stopped (it failed), or if a stop is asked for and the writer has
+    /// taken no row for [`STUCK_AFTER`].
+    #[cold]
+    fn wait_for_room(&self, sender: &Sender<TickRecord<N>>) -> bool {
+        let half = sender.capacity().unwrap_or(0) / 2;
+        let mut queued = sender.len();
+        let mut last_progress = Instant::now();
+        while queued > half {
+            if self.handle.as_ref().is_none_or(|h| h.is_finished()) {
+                return false;
+            }
+            if crate::timing::stop_requested() && last_progress.elapsed() > STUCK_AFTER {
+                return false;
+            }
+            std::thread::sleep(DRAIN_POLL);
+            let now_queued = sender.len();
+            if now_queued < queued {
+                last_progress = Instant::now();
+            }
+            queued = now_queued;
+        }
+        true
     }
 
     /// Rows dropped so far.
@@ -162,5 +245,74 @@ impl<const N: usize> Recorder<N> {
             rows_dropped: self.dropped,
             error,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics::JointVector;
+    use crate::view::ViewSetup;
+
+    /// A recorder with a 16-row channel into a scratch folder of its own.
+    fn small_recorder(tag: &str, when_full: WhenFull) -> (Recorder<6>, PathBuf) {
+        let dir =
+            std::env::temp_dir().join(format!("armhil-recorder-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let model = crate::config::load_model::<6>(&crate::config::irb120_config_path()).unwrap();
+        let view = RunView::create(
+            &dir.join("run.mcap"),
+            1e-3,
+            ViewSetup {
+                model: &model,
+                with_reference: false,
+                with_timing: true,
+                live: None,
+            },
+        )
+        .unwrap();
+        let csv = dir.join("trajectory.csv");
+        let recorder =
+            Recorder::start_with_capacity(&csv, "test", false, view, when_full, 16).unwrap();
+        (recorder, dir)
+    }
+
+    fn tick(k: u64) -> TickRecord<6> {
+        TickRecord {
+            row: Row {
+                t: k as f64 * 1e-3,
+                q: JointVector::from_element(0.1),
+                qd: JointVector::zeros(),
+                tau: JointVector::zeros(),
+                desired: None,
+            },
+            round_trip_us: 10.0,
+            missed: false,
+            faulted: false,
+            wake_lateness_us: f64::NAN,
+            controller_compute_us: 1.0,
+            plant_step_us: 3.0,
+        }
+    }
+
+    #[test]
+    fn a_waiting_recorder_loses_no_row_to_a_loop_that_outruns_it() {
+        // 3000 rows into a 16-row channel as fast as the loop can send them: the writer
+        // (CSV and MCAP, about 13 µs a row) falls behind at once, and a dropping recorder
+        // loses nearly all of them (by hand: 2996 of the 3000 with WhenFull::Drop).
+        let (mut recorder, dir) = small_recorder("wait", WhenFull::Wait);
+        for k in 0..3000 {
+            recorder.record(tick(k));
+        }
+        assert_eq!(recorder.dropped(), 0);
+        let summary = recorder.finish();
+        assert_eq!((summary.rows_written, summary.rows_dropped), (3000, 0));
+        assert!(summary.error.is_none(), "{:?}", summary.error);
+        let csv = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
+        let rows: Vec<&str> = csv.lines().skip(2).collect();
+        assert_eq!(rows.len(), 3000);
+        assert!(rows[2999].starts_with("2.999,"), "{}", rows[2999]);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }
