@@ -10,7 +10,6 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::thread::JoinHandle;
-
 use std::time::{Duration, Instant};
 
 use crossbeam_channel::{bounded, Sender, TrySendError};
@@ -179,11 +178,10 @@ impl<const N: usize> Recorder<N> {
     /// Hands a tick to the writer (without blocking, or waiting for room: see [`WhenFull`]);
     /// counts it if it cannot be taken.
     #[inline]
-    pub fn record(&mut self, tick: TickRecord<N>) {
+    pub fn record(&mut self, mut tick: TickRecord<N>) {
         let Some(sender) = &self.sender else {
             return;
         };
-        let mut tick = tick;
         let taken = loop {
             match sender.try_send(tick) {
                 Ok(()) => break true,
