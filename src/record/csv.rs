@@ -24,12 +24,13 @@ pub fn column_names(dof: usize, with_reference: bool) -> Vec<String> {
     names
 }
 
-/// Appends one row's fields (shortest round-trip decimals by Ryū, comma-separated, no
-/// newline) in the order of [`column_names`]. Ryū writes what `{}` does for the same value
+/// Appends one row's fields (shortest round-trip decimals by Żmij, comma-separated, no
+/// newline) in the order of [`column_names`]. Żmij writes what `{}` does for the same value
 /// (`NaN`, `inf` alike) but integers as `2.0` and large or small magnitudes in exponent form
-/// (`1e-7`); every CSV reader parses both, and it is three times faster than `{}`.
+/// (`1e-7`); every CSV reader parses both. It is several times faster than `{}`, and about
+/// twice as fast as Ryū, which wrote these digits before.
 pub fn format_row<const N: usize>(row: &Row<N>, line: &mut String) {
-    let mut digits = ryu::Buffer::new();
+    let mut digits = zmij::Buffer::new();
     line.push_str(digits.format(row.t));
     let mut push = |values: &[f64]| {
         for v in values {
@@ -73,7 +74,8 @@ impl TrajectoryCsvWriter {
     pub fn write<const N: usize>(&mut self, row: &Row<N>) -> std::io::Result<()> {
         self.line.clear();
         format_row(row, &mut self.line);
-        writeln!(self.out, "{}", self.line)
+        self.line.push('\n');
+        self.out.write_all(self.line.as_bytes())
     }
 
     /// Flushes and syncs the file.
@@ -129,6 +131,14 @@ mod tests {
         };
         let mut line = String::new();
         format_row(&row, &mut line);
+        // The shortest digits, in the forms every CSV reader (and trajectory.csv's readers
+        // in tests/) parse.
+        assert!(
+            line.starts_with(
+                "0.001,1e-300,0.0,-0.0,0.1,2.0,0.2,1547.123456789012,0.30000000000000004,NaN,0.4,inf,"
+            ),
+            "{line}"
+        );
         let fields: Vec<f64> = line.split(',').map(|f| f.parse().unwrap()).collect();
         let e = row.desired.unwrap().q - row.q;
         let expected: Vec<f64> = std::iter::once(row.t)

@@ -21,7 +21,7 @@ use crate::view::{RunView, TickTiming};
 pub const CHANNEL_CAPACITY: usize = 30_000;
 
 /// How often a waiting loop looks whether the writer has made room. The writer takes about
-/// 13 µs per row, so it writes about 15 rows per look.
+/// 11 µs per row, so it writes about 18 rows per look.
 const DRAIN_POLL: Duration = Duration::from_micros(200);
 
 /// A writer that has taken no row for this long is stuck (a stalled disk): a loop asked to
@@ -138,16 +138,16 @@ impl<const N: usize> Recorder<N> {
             .spawn(move || {
                 let mut line = String::with_capacity(1024);
                 let mut written = 0u64;
+                let flag = |set: bool| if set { ",1" } else { ",0" };
                 for tick in receiver {
                     line.clear();
                     format_row(&tick.row, &mut line);
-                    use std::fmt::Write as _;
-                    let _ = write!(
-                        line,
-                        ",{},{},{}",
-                        tick.round_trip_us, tick.missed as u8, tick.faulted as u8
-                    );
-                    if let Err(e) = writeln!(out, "{line}") {
+                    line.push(',');
+                    line.push_str(zmij::Buffer::new().format(tick.round_trip_us));
+                    line.push_str(flag(tick.missed));
+                    line.push_str(flag(tick.faulted));
+                    line.push('\n');
+                    if let Err(e) = out.write_all(line.as_bytes()) {
                         // Stop here: the loop sees a closed channel and counts every later row.
                         let _ = view.finish();
                         return (written, Some(csv_error(e)));
@@ -297,7 +297,7 @@ mod tests {
     #[test]
     fn a_waiting_recorder_loses_no_row_to_a_loop_that_outruns_it() {
         // 3000 rows into a 16-row channel as fast as the loop can send them: the writer
-        // (CSV and MCAP, about 13 µs a row) falls behind at once, and a dropping recorder
+        // (CSV and MCAP, about 11 µs a row) falls behind at once, and a dropping recorder
         // loses nearly all of them (by hand: 2996 of the 3000 with WhenFull::Drop).
         let (mut recorder, dir) = small_recorder("wait", WhenFull::Wait);
         for k in 0..3000 {

@@ -3,7 +3,7 @@
 use std::sync::Arc;
 
 use foxglove::messages::{FrameTransforms, Log, SceneUpdate};
-use foxglove::{Channel, Context, PartialMetadata, RawChannel, Schema};
+use foxglove::{Channel, Context, Encode, PartialMetadata, RawChannel, Schema};
 
 use super::cdr;
 
@@ -39,7 +39,9 @@ pub struct Channels {
     pub joint_states: Arc<RawChannel>,
     pub reference: Option<Arc<RawChannel>>,
     pub timing: Option<Arc<RawChannel>>,
-    pub tf: Channel<FrameTransforms>,
+    /// Raw: the tree is encoded once per tick (`foxglove.FrameTransforms`, protobuf) and the
+    /// same bytes go to every sink.
+    pub tf: Arc<RawChannel>,
     pub scene: Channel<SceneUpdate>,
     pub robot_description: Arc<RawChannel>,
     pub events: Channel<Log>,
@@ -96,7 +98,12 @@ impl Channels {
             } else {
                 None
             },
-            tf: ctx.channel_builder(topic::TF).build(),
+            tf: raw(
+                ctx,
+                topic::TF,
+                FrameTransforms::get_schema().expect("foxglove's FrameTransforms has a schema"),
+                &FrameTransforms::get_message_encoding(),
+            )?,
             scene: ctx.channel_builder(topic::SCENE).build(),
             robot_description: raw(
                 ctx,

@@ -15,8 +15,8 @@ use std::io::BufWriter;
 use std::path::Path;
 use std::sync::Arc;
 
-use foxglove::messages::{log::Level, FrameTransforms, Log, SceneUpdate};
-use foxglove::{Context, McapAttachment, McapWriterHandle};
+use foxglove::messages::{log::Level, Log, SceneUpdate};
+use foxglove::{Context, Encode, McapAttachment, McapWriterHandle};
 
 use crate::control::TrajectorySample;
 use crate::dynamics::JointVector;
@@ -85,6 +85,8 @@ pub struct RunView<const N: usize> {
     scene: SceneUpdate,
     names: Vec<String>,
     urdf: String,
+    /// This tick's tf tree, encoded (reused: no allocation per tick).
+    tf_bytes: Vec<u8>,
     ticks: u64,
     was_faulted: bool,
 }
@@ -153,6 +155,7 @@ impl<const N: usize> RunView<N> {
             frames,
             names: setup.model.joints.iter().map(|j| j.name.clone()).collect(),
             urdf,
+            tf_bytes: Vec::with_capacity(1024),
             ticks: 0,
             was_faulted: false,
         })
@@ -163,6 +166,13 @@ impl<const N: usize> RunView<N> {
         let t = t_ns(row.t);
         let k = self.ticks;
         self.ticks += 1;
+        self.tf_bytes.clear();
+        // Into a Vec, which grows as needed: encoding cannot run out of room.
+        let tf_encoded = self
+            .frames
+            .transforms(t, &row.q)
+            .encode(&mut self.tf_bytes)
+            .is_ok();
         let messages = TickMessages {
             t,
             joint_state: joint_state(
@@ -175,7 +185,7 @@ impl<const N: usize> RunView<N> {
             ),
             reference: row.desired.as_ref().map(|d| reference_json(d, &row.q)),
             timing: timing.map(timing_json),
-            tf: self.frames.transforms(t, &row.q),
+            tf: tf_encoded.then_some(self.tf_bytes.as_slice()),
             scene: &self.scene,
             urdf: &self.urdf,
         };
@@ -244,7 +254,7 @@ struct TickMessages<'a> {
     joint_state: Vec<u8>,
     reference: Option<Vec<u8>>,
     timing: Option<Vec<u8>>,
-    tf: FrameTransforms,
+    tf: Option<&'a [u8]>,
     scene: &'a SceneUpdate,
     urdf: &'a str,
 }
@@ -310,8 +320,8 @@ impl TickMessages<'_> {
                 ch.log_with_meta(m, at(t));
             }
         }
-        if k.is_multiple_of(to.tf_every) {
-            c.tf.log_with_meta(&self.tf, at(t));
+        if let Some(tf) = self.tf.filter(|_| k.is_multiple_of(to.tf_every)) {
+            c.tf.log_with_meta(tf, at(t));
         }
     }
 }

@@ -34,6 +34,9 @@ pub struct ArmFrames<const N: usize> {
     model: RobotModel<N>,
     ws: Workspace<N>,
     names: Vec<String>,
+    /// The tf tree, its frame names set once; every tick rewrites its stamps and poses in
+    /// place (no allocation per tick).
+    tree: FrameTransforms,
 }
 
 fn vector(v: &nalgebra::Vector3<f64>) -> Vector3 {
@@ -70,14 +73,11 @@ fn z_onto(direction: &nalgebra::Vector3<f64>) -> UnitQuaternion<f64> {
     })
 }
 
-fn transform(stamp: Timestamp, parent: &str, child: &str, x: &Placement) -> FrameTransform {
-    FrameTransform {
-        timestamp: Some(stamp),
-        parent_frame_id: parent.to_string(),
-        child_frame_id: child.to_string(),
-        translation: Some(vector(&x.translation)),
-        rotation: Some(quaternion(&x.rotation)),
-    }
+/// Sets a transform of the tree to `x` at `stamp`.
+fn set_pose(transform: &mut FrameTransform, stamp: Timestamp, x: &Placement) {
+    transform.timestamp = Some(stamp);
+    transform.translation = Some(vector(&x.translation));
+    transform.rotation = Some(quaternion(&x.rotation));
 }
 
 /// Timestamp of `t_ns` ns.
@@ -87,39 +87,36 @@ pub fn timestamp(t_ns: u64) -> Timestamp {
 
 impl<const N: usize> ArmFrames<N> {
     pub fn new(model: &RobotModel<N>) -> Self {
+        let names: Vec<String> = (0..N).map(link_frame).collect();
+        // base -> link1 -> ... -> linkN -> tool
+        let parents = std::iter::once(BASE_FRAME).chain(names.iter().map(String::as_str));
+        let children = names.iter().map(String::as_str).chain([TOOL_FRAME]);
+        let transforms = parents
+            .zip(children)
+            .map(|(parent, child)| FrameTransform {
+                parent_frame_id: parent.to_string(),
+                child_frame_id: child.to_string(),
+                ..Default::default()
+            })
+            .collect();
         ArmFrames {
             model: model.clone(),
             ws: Workspace::new(model),
-            names: (0..N).map(link_frame).collect(),
+            names,
+            tree: FrameTransforms { transforms },
         }
     }
 
     /// The tree at joint positions `q` (rad): `base -> link1 -> ... -> linkN -> tool`, each
-    /// the child's pose in its parent, `X_i = P_i R(axis_i, q_i)`.
-    pub fn transforms(&mut self, t_ns: u64, q: &JointVector<N>) -> FrameTransforms {
+    /// the child's pose in its parent, `X_i = P_i R(axis_i, q_i)` (the tool's: the flange).
+    pub fn transforms(&mut self, t_ns: u64, q: &JointVector<N>) -> &FrameTransforms {
         update_joint_transforms(&self.model, &mut self.ws, q);
         let stamp = timestamp(t_ns);
-        let mut transforms = Vec::with_capacity(N + 1);
-        for i in 0..N {
-            let parent = if i == 0 {
-                BASE_FRAME
-            } else {
-                &self.names[i - 1]
-            };
-            transforms.push(transform(
-                stamp,
-                parent,
-                &self.names[i],
-                &self.ws.parent_to_body[i],
-            ));
+        let poses = self.ws.parent_to_body.iter().chain([&self.model.flange]);
+        for (transform, x) in self.tree.transforms.iter_mut().zip(poses) {
+            set_pose(transform, stamp, x);
         }
-        transforms.push(transform(
-            stamp,
-            &self.names[N - 1],
-            TOOL_FRAME,
-            &self.model.flange,
-        ));
-        FrameTransforms { transforms }
+        &self.tree
     }
 
     /// Where the next joint (or the tool, after the last body) sits in body `i`, m.
@@ -310,8 +307,18 @@ mod tests {
     fn the_tf_tree_composes_to_the_flange_pose() {
         let model = irb120();
         let mut frames = ArmFrames::new(&model);
-        let tree = frames.transforms(0, &q());
+        // The tree is rewritten in place every tick: an earlier tick leaves nothing behind.
+        frames.transforms(1_000_000, &(q() * -0.5));
+        let tree = frames.transforms(2_500_000_000, &q()).clone();
+        assert_eq!(
+            tree,
+            *ArmFrames::new(&model).transforms(2_500_000_000, &q())
+        );
         assert_eq!(tree.transforms.len(), 7);
+        assert!(tree
+            .transforms
+            .iter()
+            .all(|x| x.timestamp == Some(Timestamp::new(2, 500_000_000))));
         let mut pose = Placement::new(nalgebra::Matrix3::identity(), nalgebra::Vector3::zeros());
         for x in &tree.transforms {
             let r = x.rotation.as_ref().unwrap();
