@@ -30,12 +30,10 @@ pub fn column_names(dof: usize, with_reference: bool) -> Vec<String> {
 /// (`1e-7`); every CSV reader parses both. It is several times faster than `{}`, and about
 /// twice as fast as Ryū, which wrote these digits before.
 pub fn format_row<const N: usize>(row: &Row<N>, line: &mut String) {
-    let mut digits = zmij::Buffer::new();
-    line.push_str(digits.format(row.t));
+    line.push_str(zmij::Buffer::new().format(row.t));
     let mut push = |values: &[f64]| {
         for v in values {
-            line.push(',');
-            line.push_str(digits.format(*v));
+            push_number(line, *v);
         }
     };
     push(row.q.as_slice());
@@ -47,6 +45,13 @@ pub fn format_row<const N: usize>(row: &Row<N>, line: &mut String) {
         push(d.qdd.as_slice());
         push((d.q - row.q).as_slice());
     }
+}
+
+/// Appends `,` and `v` in trajectory.csv's digits (those of [`format_row`]): for columns
+/// after the row's, such as the HIL ones.
+pub fn push_number(line: &mut String, v: f64) {
+    line.push(',');
+    line.push_str(zmij::Buffer::new().format(v));
 }
 
 /// Writes trajectory.csv row by row, as the run goes (a long run is never held in memory).

@@ -14,6 +14,7 @@ use std::time::{Duration, Instant};
 
 use crossbeam_channel::{bounded, Sender, TrySendError};
 
+use super::csv::push_number;
 use super::{column_names, format_row, Row};
 use crate::view::{RunView, TickTiming};
 
@@ -142,8 +143,7 @@ impl<const N: usize> Recorder<N> {
                 for tick in receiver {
                     line.clear();
                     format_row(&tick.row, &mut line);
-                    line.push(',');
-                    line.push_str(zmij::Buffer::new().format(tick.round_trip_us));
+                    push_number(&mut line, tick.round_trip_us);
                     line.push_str(flag(tick.missed));
                     line.push_str(flag(tick.faulted));
                     line.push('\n');
