@@ -1,5 +1,6 @@
 //! `armhil run`: start armhil-plant and armhil-controller, wait for both, pass the report on.
 
+use std::os::fd::{AsRawFd, FromRawFd, OwnedFd};
 use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitCode, ExitStatus};
@@ -36,6 +37,39 @@ fn spawn(name: &str, args: &[std::ffi::OsString]) -> Result<Child, String> {
             path.display()
         )
     })
+}
+
+/// A pidfd of `child` (Linux 5.3 and later): it becomes readable when the child exits.
+/// `None` where the kernel has none; the wait then falls back to its time slice.
+fn pidfd(child: &Child) -> Option<OwnedFd> {
+    // SAFETY: pidfd_open(2) on our own child's pid, no flags.
+    let fd = unsafe { libc::syscall(libc::SYS_pidfd_open, child.id() as libc::pid_t, 0u32) };
+    // SAFETY: a descriptor the kernel just returned, owned by nobody else.
+    (fd >= 0).then(|| unsafe { OwnedFd::from_raw_fd(fd as i32) })
+}
+
+/// Longest sleep between two looks at the children: it bounds how late a SIGTERM that
+/// arrives just before the sleep is passed on, and how late an exit is seen without pidfds.
+const WAIT_SLICE: Duration = Duration::from_millis(20);
+
+/// Sleeps until one of `running` exits (its pidfd turns readable), a signal arrives or
+/// [`WAIT_SLICE`] passes.
+fn wait_for_an_exit<'a>(running: impl Iterator<Item = &'a OwnedFd>) {
+    let mut fds: Vec<libc::pollfd> = running
+        .map(|fd| libc::pollfd {
+            fd: fd.as_raw_fd(),
+            events: libc::POLLIN,
+            revents: 0,
+        })
+        .collect();
+    // SAFETY: `fds` holds `fds.len()` initialised entries; poll(2) only writes their revents.
+    unsafe {
+        libc::poll(
+            fds.as_mut_ptr(),
+            fds.len() as libc::nfds_t,
+            WAIT_SLICE.as_millis() as libc::c_int,
+        );
+    }
 }
 
 fn terminate(child: &Child) {
@@ -146,9 +180,10 @@ pub fn run(hil: &HilArgs, out: Option<&Path>, live: &LiveArgs) -> ExitCode {
             return crate::bad_input(e);
         }
     };
+    let (plant_exit, controller_exit) = (pidfd(&plant), pidfd(&controller));
     let mut forwarded = false;
     let (mut plant_status, mut controller_status) = (None, None);
-    while plant_status.is_none() || controller_status.is_none() {
+    loop {
         if armhil::timing::stop_requested() && !forwarded {
             // SIGINT from a terminal reaches the children too; SIGTERM to us is passed on.
             for child in [&plant, &controller] {
@@ -162,7 +197,20 @@ pub fn run(hil: &HilArgs, out: Option<&Path>, live: &LiveArgs) -> ExitCode {
         if controller_status.is_none() {
             controller_status = controller.try_wait().ok().flatten();
         }
-        std::thread::sleep(Duration::from_millis(20));
+        if plant_status.is_some() && controller_status.is_some() {
+            break;
+        }
+        // Only the children still running: an exited one's pidfd stays readable.
+        let running = [
+            (&plant_status, &plant_exit),
+            (&controller_status, &controller_exit),
+        ];
+        wait_for_an_exit(
+            running
+                .into_iter()
+                .filter(|(status, _)| status.is_none())
+                .filter_map(|(_, fd)| fd.as_ref()),
+        );
     }
     let (plant_code, plant_note) = outcome("armhil-plant", plant_status.expect("waited"));
     let (controller_code, controller_note) =

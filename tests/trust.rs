@@ -363,6 +363,39 @@ fn the_children_of_armhil_run_stop_when_it_is_killed() {
 }
 
 #[test]
+fn sigterm_to_armhil_run_alone_stops_its_children_as_a_signal() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("runterm");
+    let run = iso.run_at(&iso.out, &["--duration", "30"]);
+    std::thread::sleep(Duration::from_millis(1500));
+    assert_eq!(
+        processes_with(&iso.domain).len(),
+        3,
+        "run, plant and controller"
+    );
+    // Only the parent gets it (not the process group, as a terminal's Ctrl-C would):
+    // armhil run, asleep on its children's pidfds, must wake and pass it on.
+    signal(run.id(), libc::SIGTERM);
+    let out = finish(run, LIMIT);
+    assert!(
+        processes_with(&iso.domain).is_empty(),
+        "children outlived armhil run"
+    );
+    let r = iso.report();
+    assert_eq!(r["stop_reason"], "signal", "{r}");
+    assert_eq!(u(&r["rows_written"]), u(&r["ticks"]));
+    assert!(u(&r["ticks"]) < 30_000, "the run went on to its end: {r}");
+    // The plant's verdict on a stopped run is passed on as armhil run's own exit code.
+    assert_eq!(
+        out.status.code(),
+        Some(armhil::exit_code::FAILED as i32),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    iso.assert_clean();
+}
+
+#[test]
 fn run_refuses_an_output_folder_it_cannot_write_at_once() {
     let started = Instant::now();
     let out = armhil(&[
