@@ -115,6 +115,23 @@ fn pin(cpu: usize) {
     });
 }
 
+/// Gives this thread every online CPU and SCHED_OTHER back, as a user's shell has them. The
+/// transport and jitter rows pinned it to core 0, and a command started from it inherits
+/// that: the plant's recorder thread, which chooses no CPU of its own, would share core 0
+/// with the plant (and, in lockstep, with the controller).
+fn unpin() {
+    // SAFETY: a zeroed cpu_set_t is the empty set; CPU_SET and sched_setaffinity only write
+    // it or read it. Online CPUs, not `available_parallelism` (which reads the current mask).
+    unsafe {
+        let mut all: libc::cpu_set_t = std::mem::zeroed();
+        for cpu in 0..libc::sysconf(libc::_SC_NPROCESSORS_ONLN).max(1) as usize {
+            libc::CPU_SET(cpu, &mut all);
+        }
+        libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &all);
+    }
+    let _ = timing::leave_fifo();
+}
+
 /// Both sides of one exchange, behind a common shape: `ping` sends a state and waits for the
 /// answer; `pong` answers until it receives the stop message.
 trait Side {
@@ -854,14 +871,23 @@ fn main() {
     } else {
         (20000, 5000, 10000, 60.0)
     };
+    // `--rounds R`: the transport rows take turns R times (5; 3 with --quick).
+    let rounds: usize = value("--rounds").map_or(if quick { 3 } else { 5 }, |r| {
+        r.parse().ok().filter(|&r| r > 0).unwrap_or_else(|| {
+            eprintln!("--rounds takes a whole number above 0, not {r:?}");
+            std::process::exit(2)
+        })
+    });
     let mut md = format!(
         "# armhil timing report\n\nMachine: {} vCPU, {}; `cargo bench --bench timing{}`; ping on core 0. \
-         All rows of a table were measured in the same run; /dev/cpu_dma_latency is held at 0 by the \
+         All rows of a table were measured in the same run; the transport rows took turns in {} rounds, \
+         each with its share of the round trips; /dev/cpu_dma_latency is held at 0 by the \
          harness during the transport rows (as armhil and cyclictest do). Payloads: the wire's \
          296-byte state and 168-byte torque.\n\n",
         std::thread::available_parallelism().map_or(0, |n| n.get()),
         std::fs::read_to_string("/proc/sys/kernel/osrelease").unwrap_or_default().trim(),
-        if quick { " -- --quick" } else { "" }
+        if quick { " -- --quick" } else { "" },
+        rounds
     );
     let _dma = timing::apply_rt(&RtOptions {
         cpu_dma_latency_zero: true,
@@ -884,22 +910,29 @@ fn main() {
         let mut rows = Vec::new();
         let mut histograms = Vec::new();
         for pong_cpu in [1usize, 0] {
-            let measured: Vec<(Transport, LatencyHistogram)> = chosen
-                .iter()
-                .map(|&t| {
+            // The rows take turns, `rounds` times, each with its share of the round trips:
+            // a host that slows down for a while slows every row alike.
+            let mut measured: Vec<(Transport, LatencyHistogram)> = Vec::new();
+            for round in 1..=rounds {
+                for &t in &chosen {
                     // Two spinning peers on one core only take turns at the scheduler's pace.
-                    let n = if pong_cpu == 0 && t.spins() {
+                    let n: usize = if pong_cpu == 0 && t.spins() {
                         n.min(200)
                     } else {
                         n
                     };
+                    let share = n.div_ceil(rounds);
                     eprintln!(
-                        "transport: {} paced={paced} pong core {pong_cpu}, {n} round trips",
+                        "transport: {} paced={paced} pong core {pong_cpu}, round {round}/{rounds}, {share} round trips",
                         t.name()
                     );
-                    (t, transport_row(t, pong_cpu, paced, n))
-                })
-                .collect();
+                    let h = transport_row(t, pong_cpu, paced, share);
+                    match measured.iter_mut().find(|(m, _)| *m == t) {
+                        Some((_, all)) => all.histogram.add(&h.histogram).unwrap(),
+                        None => measured.push((t, h)),
+                    }
+                }
+            }
             let of = |wanted: Transport| &measured.iter().find(|(t, _)| *t == wanted).unwrap().1;
             // The blocking floor: the faster of the two at p50, in this run.
             let (pipe, futex) = (of(Transport::Pipe), of(Transport::Futex));
@@ -1009,7 +1042,8 @@ fn main() {
         hist.len() - hist.count_between(0, 500_000)
     };
 
-    // End to end.
+    // End to end, the live view and lockstep: armhil's own commands, started as a user would.
+    unpin();
     let mut e2e_rows = Vec::new();
     for (tag, hog) in [("idle", false), ("hog", true)] {
         eprintln!("end to end: {e2e_s} s realtime run, {tag}");
