@@ -6,7 +6,7 @@
 mod common;
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use common::hil_process::{finish, stderr, Isolation, SERIAL};
@@ -334,38 +334,8 @@ fn processes_with(needle: &str) -> Vec<u32> {
     found
 }
 
-#[test]
-fn the_children_of_armhil_run_stop_when_it_is_killed() {
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let iso = Isolation::new("orphans");
-    let mut run = iso.run_at(&iso.out, &["--duration", "30"]);
-    std::thread::sleep(Duration::from_millis(1500));
-    assert_eq!(
-        processes_with(&iso.domain).len(),
-        3,
-        "run, plant and controller"
-    );
-    run.kill().unwrap(); // SIGKILL: no chance to forward anything
-    let _ = run.wait();
-    let started = Instant::now();
-    while !processes_with(&iso.domain).is_empty() && started.elapsed() < Duration::from_secs(10) {
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    assert!(
-        processes_with(&iso.domain).is_empty(),
-        "children outlived armhil run"
-    );
-    // The plant stopped as on a signal: recording flushed, report written.
-    let r = iso.report();
-    assert_eq!(r["stop_reason"], "signal", "{r}");
-    assert_eq!(u(&r["rows_written"]), u(&r["ticks"]));
-    iso.assert_clean();
-}
-
-#[test]
-fn sigterm_to_armhil_run_alone_stops_its_children_as_a_signal() {
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let iso = Isolation::new("runterm");
+/// A 30 s realtime `armhil run` in `iso`, once its three processes are up.
+fn a_30_s_run(iso: &Isolation) -> Child {
     let run = iso.run_at(&iso.out, &["--duration", "30"]);
     std::thread::sleep(Duration::from_millis(1500));
     assert_eq!(
@@ -373,10 +343,12 @@ fn sigterm_to_armhil_run_alone_stops_its_children_as_a_signal() {
         3,
         "run, plant and controller"
     );
-    // Only the parent gets it (not the process group, as a terminal's Ctrl-C would):
-    // armhil run, asleep on its children's pidfds, must wake and pass it on.
-    signal(run.id(), libc::SIGTERM);
-    let out = finish(run, LIMIT);
+    run
+}
+
+/// No child outlived `armhil run`, and the plant stopped as on a signal: recording
+/// flushed, report written. Returns the report.
+fn assert_stopped_as_on_a_signal(iso: &Isolation) -> Value {
     assert!(
         processes_with(&iso.domain).is_empty(),
         "children outlived armhil run"
@@ -384,6 +356,34 @@ fn sigterm_to_armhil_run_alone_stops_its_children_as_a_signal() {
     let r = iso.report();
     assert_eq!(r["stop_reason"], "signal", "{r}");
     assert_eq!(u(&r["rows_written"]), u(&r["ticks"]));
+    r
+}
+
+#[test]
+fn the_children_of_armhil_run_stop_when_it_is_killed() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("orphans");
+    let mut run = a_30_s_run(&iso);
+    run.kill().unwrap(); // SIGKILL: no chance to forward anything
+    let _ = run.wait();
+    let started = Instant::now();
+    while !processes_with(&iso.domain).is_empty() && started.elapsed() < Duration::from_secs(10) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    assert_stopped_as_on_a_signal(&iso);
+    iso.assert_clean();
+}
+
+#[test]
+fn sigterm_to_armhil_run_alone_stops_its_children_as_a_signal() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("runterm");
+    let run = a_30_s_run(&iso);
+    // Only the parent gets it (not the process group, as a terminal's Ctrl-C would):
+    // armhil run, asleep on its children's pidfds, must wake and pass it on.
+    signal(run.id(), libc::SIGTERM);
+    let out = finish(run, LIMIT);
+    let r = assert_stopped_as_on_a_signal(&iso);
     assert!(u(&r["ticks"]) < 30_000, "the run went on to its end: {r}");
     // The plant's verdict on a stopped run is passed on as armhil run's own exit code.
     assert_eq!(
@@ -424,8 +424,7 @@ fn run_refuses_an_output_folder_it_cannot_write_at_once() {
 fn a_killed_plant_is_named_by_run_with_its_signal() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let iso = Isolation::new("killedplant");
-    let mut run = iso.run_at(&iso.out, &["--duration", "30"]);
-    std::thread::sleep(Duration::from_millis(1500));
+    let mut run = a_30_s_run(&iso);
     let plant = processes_with(&iso.domain)
         .into_iter()
         .find(|pid| {
