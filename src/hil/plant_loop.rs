@@ -179,13 +179,16 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
             HilMode::Lockstep => WhenFull::Wait,
             HilMode::Realtime => WhenFull::Drop,
         };
-        let recorder = match Recorder::<N>::start(&csv, &comment, with_reference, view, when_full) {
-            Ok(r) => r,
-            Err(e) => {
-                folder.abandon(&RECORDINGS);
-                return Err(io(&csv)(e));
-            }
-        };
+        // Every tick, 0 to `steps`, is one row.
+        let rows = setup.settings.steps() + 1;
+        let recorder =
+            match Recorder::<N>::start(&csv, &comment, with_reference, view, when_full, rows) {
+                Ok(r) => r,
+                Err(e) => {
+                    folder.abandon(&RECORDINGS);
+                    return Err(io(&csv)(e));
+                }
+            };
         let rt = timing::apply_rt_or_warn(
             "armhil-plant",
             &RtOptions {
@@ -587,9 +590,13 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
 
     /// Flushes the recording and writes the report (a full disk must not hide it: the report
     /// is still printed, and the run fails).
-    fn finish(self) -> HilReport {
-        let mut recording = self.recorder.finish();
+    fn finish(mut self) -> HilReport {
         let dir = self.folder.path().to_path_buf();
+        // The latency files are written while the recorder thread drains and syncs
+        // trajectory.csv (4 to 13 ms here), not after it.
+        self.recorder.close();
+        let latency_files = HilReport::write_latency_files(&dir, &self.latency);
+        let mut recording = self.recorder.finish();
         recording.path = dir.join(TRAJECTORY_CSV);
         let plant_summary = self
             .summary
@@ -606,14 +613,16 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
             self.rt,
             self.loop_wall_time_s,
         );
-        report.write(&dir, &self.latency);
+        if let Err(e) = latency_files {
+            report.fail_output(e.to_string());
+        }
+        report.write_json(&dir);
         if let Err(e) = self.folder.complete(&RECORDINGS) {
-            report.output_error = Some(format!(
+            report.fail_output(format!(
                 "{}: cannot complete the run folder: {e}",
                 dir.display()
             ));
-            report.judge();
-            report.write(&dir, &self.latency);
+            report.write_json(&dir);
         }
         report
     }

@@ -452,23 +452,26 @@ impl HilReport {
         }
     }
 
-    /// Writes one .hgrm per histogram, latency.png, then report.json into `dir`. A file that
-    /// cannot be written fails the run (`output_error`), and report.json, written last, says
-    /// so when it can be written at all.
-    pub(super) fn write(&mut self, dir: &Path, latency: &LatencySet) {
-        if let Err(e) = Self::write_histograms(dir, latency) {
-            self.output_error = Some(e.to_string());
-            self.judge();
-        }
+    /// Records a run file that could not be written (`output_error`: the run fails) and
+    /// judges again.
+    pub(super) fn fail_output(&mut self, error: String) {
+        self.output_error = Some(error);
+        self.judge();
+    }
+
+    /// Writes report.json into `dir`, the run's last file: it says whether the others were
+    /// written. If it cannot be written, `output_error` says so (the text report shows it).
+    pub(super) fn write_json(&mut self, dir: &Path) {
         let json_path = dir.join("report.json");
         let json = serde_json::to_string_pretty(self).expect("report serialises");
         if let Err(e) = std::fs::write(&json_path, json + "\n") {
-            self.output_error = Some(format!("{}: {e}", json_path.display()));
-            self.judge();
+            self.fail_output(format!("{}: {e}", json_path.display()));
         }
     }
 
-    fn write_histograms(dir: &Path, latency: &LatencySet) -> Result<(), HilError> {
+    /// Writes one .hgrm per histogram and latency.png into `dir`. They need the histograms
+    /// only, so the plant writes them while its recorder is still syncing the recording.
+    pub(super) fn write_latency_files(dir: &Path, latency: &LatencySet) -> Result<(), HilError> {
         for h in latency.all() {
             let path = dir.join(format!("{}.hgrm", h.name));
             std::fs::write(&path, h.to_hgrm()).map_err(|source| HilError::Io { path, source })?;

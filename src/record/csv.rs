@@ -3,6 +3,7 @@
 use std::io::Write;
 use std::path::Path;
 
+use super::writeback::StreamedFile;
 use super::Row;
 
 /// Column names: `t, q1..qN, qd1..qdN, tau1..tauN` and, with a reference trajectory,
@@ -56,7 +57,7 @@ pub fn push_number(line: &mut String, v: f64) {
 
 /// Writes trajectory.csv row by row, as the run goes (a long run is never held in memory).
 pub struct TrajectoryCsvWriter {
-    out: std::io::BufWriter<std::fs::File>,
+    out: StreamedFile,
     line: String,
 }
 
@@ -67,7 +68,7 @@ impl TrajectoryCsvWriter {
         comment: &str,
         with_reference: bool,
     ) -> std::io::Result<Self> {
-        let mut out = std::io::BufWriter::with_capacity(1 << 20, std::fs::File::create(path)?);
+        let mut out = StreamedFile::create(path)?;
         writeln!(out, "# {}", comment.replace('\n', " "))?;
         writeln!(out, "{}", column_names(N, with_reference).join(","))?;
         Ok(TrajectoryCsvWriter {
@@ -85,10 +86,7 @@ impl TrajectoryCsvWriter {
 
     /// Flushes and syncs the file.
     pub fn finish(self) -> std::io::Result<()> {
-        self.out
-            .into_inner()
-            .map_err(|e| e.into_error())?
-            .sync_all()
+        self.out.finish()
     }
 }
 

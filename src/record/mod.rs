@@ -7,6 +7,7 @@ mod recorder;
 mod row;
 mod run_folder;
 mod summary;
+mod writeback;
 
 pub use csv::{column_names, format_row, write_trajectory_csv, TrajectoryCsvWriter};
 pub use recorder::{

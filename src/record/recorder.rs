@@ -15,10 +15,12 @@ use std::time::{Duration, Instant};
 use crossbeam_channel::{bounded, Sender, TrySendError};
 
 use super::csv::push_number;
+use super::writeback::StreamedFile;
 use super::{column_names, format_row, Row};
 use crate::view::{RunView, TickTiming};
 
-/// Capacity of the channel: 30 s of 1 kHz ticks.
+/// Largest capacity of the channel: 30 s of 1 kHz ticks. A shorter run gets a channel of
+/// its own length (see [`Recorder::start`]).
 pub const CHANNEL_CAPACITY: usize = 30_000;
 
 /// How often a waiting loop looks whether the writer has made room. The writer takes about
@@ -99,12 +101,16 @@ pub const HIL_COLUMNS: [&str; 3] = ["rtt_us", "missed", "faulted"];
 impl<const N: usize> Recorder<N> {
     /// Creates `path` and starts the writer thread (the header is written at once, so a file
     /// that cannot be written fails here, before the run); every tick also goes to `view`.
+    /// The channel holds `rows`, the run's length in ticks, up to [`CHANNEL_CAPACITY`]: a run
+    /// that fits never fills it, and a short run does not allocate (and, under `mlockall`,
+    /// fault in) the 10 MB a 30 000-row channel takes before its first tick.
     pub fn start(
         path: &Path,
         comment: &str,
         with_reference: bool,
         view: RunView<N>,
         when_full: WhenFull,
+        rows: usize,
     ) -> std::io::Result<Self> {
         Self::start_with_capacity(
             path,
@@ -112,7 +118,7 @@ impl<const N: usize> Recorder<N> {
             with_reference,
             view,
             when_full,
-            CHANNEL_CAPACITY,
+            rows.clamp(1, CHANNEL_CAPACITY),
         )
     }
 
@@ -124,8 +130,7 @@ impl<const N: usize> Recorder<N> {
         when_full: WhenFull,
         capacity: usize,
     ) -> std::io::Result<Self> {
-        let file = std::fs::File::create(path)?;
-        let mut out = std::io::BufWriter::with_capacity(1 << 20, file);
+        let mut out = StreamedFile::create(path)?;
         writeln!(out, "# {}", comment.replace('\n', " "))?;
         let mut header = column_names(N, with_reference);
         header.extend(HIL_COLUMNS.iter().map(|c| c.to_string()));
@@ -155,10 +160,7 @@ impl<const N: usize> Recorder<N> {
                     view.tick(&tick.row, Some(&tick.timing()));
                     written += 1;
                 }
-                let csv = out
-                    .into_inner()
-                    .map_err(|e| e.into_error())
-                    .and_then(|f| f.sync_all());
+                let csv = out.finish();
                 let mcap = view.finish();
                 match (csv, mcap) {
                     (Ok(()), Ok(())) => (written, None),
@@ -228,6 +230,13 @@ impl<const N: usize> Recorder<N> {
         self.dropped
     }
 
+    /// Closes the channel after the last tick: the writer drains it, then flushes and syncs
+    /// the files while the caller goes on ([`Recorder::finish`] waits for it). A tick
+    /// recorded after this is not taken.
+    pub fn close(&mut self) {
+        drop(self.sender.take());
+    }
+
     /// Closes the channel, waits for the writer to flush and sync, and reports (an I/O
     /// failure is part of the summary; rows buffered but not written count as dropped).
     pub fn finish(mut self) -> RecordingSummary {
@@ -252,8 +261,8 @@ mod tests {
     use crate::dynamics::JointVector;
     use crate::view::ViewSetup;
 
-    /// A recorder with a 16-row channel into a scratch folder of its own.
-    fn small_recorder(tag: &str, when_full: WhenFull) -> (Recorder<6>, PathBuf) {
+    /// A scratch folder of the test's own, and a run view (run.mcap) in it.
+    fn scratch(tag: &str) -> (PathBuf, RunView<6>) {
         let dir =
             std::env::temp_dir().join(format!("armhil-recorder-{tag}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
@@ -270,6 +279,12 @@ mod tests {
             },
         )
         .unwrap();
+        (dir, view)
+    }
+
+    /// A recorder with a 16-row channel into a scratch folder of its own.
+    fn small_recorder(tag: &str, when_full: WhenFull) -> (Recorder<6>, PathBuf) {
+        let (dir, view) = scratch(tag);
         let csv = dir.join("trajectory.csv");
         let recorder =
             Recorder::start_with_capacity(&csv, "test", false, view, when_full, 16).unwrap();
@@ -311,6 +326,36 @@ mod tests {
         let rows: Vec<&str> = csv.lines().skip(2).collect();
         assert_eq!(rows.len(), 3000);
         assert!(rows[2999].starts_with("2.999,"), "{}", rows[2999]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_dropping_recorder_loses_no_row_of_a_run_that_fits_its_channel() {
+        // The realtime mode: 2000 rows (a 2 s run) sent at once, far faster than the writer
+        // takes them. The channel is the run's length, so none is dropped (with the 16-row
+        // channel above nearly all would be); a run longer than 30 s gets the largest channel.
+        let (dir, view) = scratch("fits");
+        let csv = dir.join("trajectory.csv");
+        let mut recorder =
+            Recorder::start(&csv, "test", false, view, WhenFull::Drop, 2000).unwrap();
+        assert_eq!(recorder.sender.as_ref().unwrap().capacity(), Some(2000));
+        for k in 0..2000 {
+            recorder.record(tick(k));
+        }
+        assert_eq!(recorder.dropped(), 0);
+        let summary = recorder.finish();
+        assert_eq!((summary.rows_written, summary.rows_dropped), (2000, 0));
+        std::fs::remove_dir_all(&dir).unwrap();
+
+        let (dir, view) = scratch("long");
+        let csv = dir.join("trajectory.csv");
+        let long =
+            Recorder::<6>::start(&csv, "test", false, view, WhenFull::Drop, 3_600_001).unwrap();
+        assert_eq!(
+            long.sender.as_ref().unwrap().capacity(),
+            Some(CHANNEL_CAPACITY)
+        );
+        assert_eq!(long.finish().rows_written, 0);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

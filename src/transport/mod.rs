@@ -308,6 +308,52 @@ fn wait_until<F: FnMut() -> bool>(
     }
 }
 
+/// Who sets up a prefix's services when plant and controller start at the same moment.
+///
+/// iceoryx2 0.10 makes a side that finds a service half created (by the other side, at the
+/// same moment) sleep its fixed 25 ms tick (`IO_TICK_TIME`) before it looks again; when
+/// `armhil run` starts both sides at once, that happened in about half the runs. So one side
+/// creates and the other waits, polling every [`JOIN_POLL`], until the creator's services are
+/// complete, and only then opens them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Setup {
+    /// The plant, or the relay that stands in for it: opens or creates at once.
+    Creates,
+    /// A controller, or the relay that stands in for one: waits up to [`JOIN_WAIT`] for the
+    /// services of a creator that is setting them up, then opens them (or creates them, if no
+    /// creator came: the plant may start later).
+    Joins,
+}
+
+/// How long a joining side waits for a creator's services before it creates them itself.
+const JOIN_WAIT: std::time::Duration = std::time::Duration::from_millis(200);
+/// How often a joining side looks whether the creator's services are complete.
+const JOIN_POLL: std::time::Duration = std::time::Duration::from_micros(500);
+
+/// Waits until the event service `name` (the last one a creator sets up, see
+/// [`Services::open`]) is complete, its static and dynamic configs both there, for at most
+/// `limit`, or until a stop is requested; returns whether it is complete. A look never
+/// blocks: iceoryx2's `details` reports a half-created service as absent.
+fn wait_for_creator<S: Service>(node: &Node<S>, name: &str, limit: std::time::Duration) -> bool {
+    let Ok(service) = ServiceName::new(name) else {
+        return false;
+    };
+    let start = std::time::Instant::now();
+    loop {
+        let complete = matches!(
+            S::details(&service, node.config(), MessagingPattern::Event),
+            Ok(Some(details)) if details.dynamic_details.is_some()
+        );
+        if complete {
+            return true;
+        }
+        if start.elapsed() >= limit || crate::timing::stop_requested() {
+            return false;
+        }
+        std::thread::sleep(JOIN_POLL);
+    }
+}
+
 /// The services of a prefix, opened (or created) with the one settings spec: samples and stock
 /// wake-ups (service type `S`) in the domain, futex wake-ups (`F`) in its futex twin.
 struct Services<S: Service = IpcPooled, F: Service = Futex> {
@@ -323,11 +369,21 @@ struct Services<S: Service = IpcPooled, F: Service = Futex> {
 }
 
 impl<S: Service, F: Service> Services<S, F> {
-    fn open(domain: &str, prefix: &str, node_name: &str) -> Result<Self, TransportSetupError> {
+    /// Opens or creates the six services in one order, the stock `torque_ready` last; a
+    /// [`Setup::Joins`] side first waits for that one to be complete (see [`Setup`]).
+    fn open(
+        domain: &str,
+        prefix: &str,
+        node_name: &str,
+        setup: Setup,
+    ) -> Result<Self, TransportSetupError> {
         wire::validate_prefix(prefix).map_err(TransportSetupError::BadPrefix)?;
         let names = ServiceNames::new(prefix);
         let node = node(node_name, domain)?;
         let futex_node = futex_node(node_name, domain)?;
+        if setup == Setup::Joins {
+            wait_for_creator(&node, &names.torque_ready, JOIN_WAIT);
+        }
         Ok(Services {
             state_ready_futex: event_service(&futex_node, &names.state_ready)?,
             torque_ready_futex: event_service(&futex_node, &names.torque_ready)?,
@@ -525,7 +581,12 @@ impl PlantEndpoint {
         run_token: u32,
         joints: usize,
     ) -> Result<Self, TransportSetupError> {
-        let sv = Services::open(domain, prefix, &wire::plant_node_name(prefix))?;
+        let sv = Services::open(
+            domain,
+            prefix,
+            &wire::plant_node_name(prefix),
+            Setup::Creates,
+        )?;
         let second = TransportSetupError::SecondPlant {
             prefix: prefix.to_string(),
         };
@@ -680,7 +741,12 @@ impl ControllerEndpoint {
         joints: Option<usize>,
         wakeup: Wakeup,
     ) -> Result<Self, TransportSetupError> {
-        let sv = Services::open(domain, prefix, &wire::controller_node_name(prefix))?;
+        let sv = Services::open(
+            domain,
+            prefix,
+            &wire::controller_node_name(prefix),
+            Setup::Joins,
+        )?;
         let second = TransportSetupError::SecondController {
             prefix: prefix.to_string(),
         };

@@ -13,7 +13,7 @@ use iceoryx2::prelude::*;
 
 use super::wakeup::{Bell, Ring};
 use super::{
-    publisher, subscriber, Futex, FutexThreadsafe, IpcPooled, IpcPooledThreadsafe, Services,
+    publisher, subscriber, Futex, FutexThreadsafe, IpcPooled, IpcPooledThreadsafe, Services, Setup,
     TransportSetupError, WireError,
 };
 use crate::wire::{StateSample, TorqueSample};
@@ -40,7 +40,7 @@ pub fn inbound_states(
     prefix: &str,
     node_name: &str,
 ) -> Result<Inbound<StateSample>, TransportSetupError> {
-    let sv = Services::<IpcPooled, Futex>::open(domain, prefix, node_name)?;
+    let sv = Services::<IpcPooled, Futex>::open(domain, prefix, node_name, Setup::Joins)?;
     let name = &sv.names.state_ready;
     Ok(Inbound {
         subscriber: subscriber(&sv.state, &sv.names.state)?,
@@ -56,7 +56,7 @@ pub fn inbound_torques(
     prefix: &str,
     node_name: &str,
 ) -> Result<Inbound<TorqueSample>, TransportSetupError> {
-    let sv = Services::<IpcPooled, Futex>::open(domain, prefix, node_name)?;
+    let sv = Services::<IpcPooled, Futex>::open(domain, prefix, node_name, Setup::Creates)?;
     let name = &sv.names.torque_ready;
     Ok(Inbound {
         subscriber: subscriber(&sv.torque, &sv.names.torque)?,
@@ -75,7 +75,12 @@ pub fn outbound_torques(
     prefix: &str,
     node_name: &str,
 ) -> Result<Outbound<TorqueSample>, TransportSetupError> {
-    let sv = Services::<IpcPooledThreadsafe, FutexThreadsafe>::open(domain, prefix, node_name)?;
+    let sv = Services::<IpcPooledThreadsafe, FutexThreadsafe>::open(
+        domain,
+        prefix,
+        node_name,
+        Setup::Joins,
+    )?;
     let taken = TransportSetupError::SecondController {
         prefix: prefix.to_string(),
     };
@@ -93,7 +98,12 @@ pub fn outbound_states(
     prefix: &str,
     node_name: &str,
 ) -> Result<Outbound<StateSample>, TransportSetupError> {
-    let sv = Services::<IpcPooledThreadsafe, FutexThreadsafe>::open(domain, prefix, node_name)?;
+    let sv = Services::<IpcPooledThreadsafe, FutexThreadsafe>::open(
+        domain,
+        prefix,
+        node_name,
+        Setup::Creates,
+    )?;
     let taken = TransportSetupError::SecondPlant {
         prefix: prefix.to_string(),
     };
