@@ -761,9 +761,15 @@ fn sim_real_time_factor(out: &Path) -> f64 {
 /// (loop real-time factor, whole-command real-time factor incl. start-up and report files,
 /// recorder drops).
 fn lockstep_throughput(out: &Path, seconds: f64, extra: &[&str]) -> (f64, f64, u64) {
-    let started = Instant::now();
     let dir = out.join(format!("lockstep{}", extra.join("").replace('-', "")));
     let _ = std::fs::remove_dir_all(&dir); // this report's own folder (a run never overwrites one)
+                                           // Each row starts with the disk caught up: the rows before it leave 100 MB and more of
+                                           // recordings not yet written back (this kernel writes back after 600 s), and in ext4's
+                                           // ordered mode the run's closing `fsync` would wait for part of that backlog (by hand: the
+                                           // time outside the loop from about 65 ms to over 200 ms, with 100 MB left dirty before).
+                                           // SAFETY: sync(2) takes no arguments and cannot fail.
+    unsafe { libc::sync() };
+    let started = Instant::now();
     let status = Command::new(armhil_bin("armhil"))
         .args([
             "run",

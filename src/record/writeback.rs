@@ -1,7 +1,7 @@
 //! A recording file written front to back whose writeback to disk starts as it grows, a
-//! chunk at a time, so that the `fsync` that ends a run waits for the last chunk only (the
-//! 17 MB trajectory.csv of a 20 s run took 22 ms of `fsync` at its end before, on this
-//! machine's ext4 /tmp).
+//! chunk at a time, so that the `fsync` that ends a run has less left to wait for: for 17 MB
+//! (a 20 s run's trajectory.csv) written in 1 MB pieces, 16-18 ms at the end against
+//! 21-28 ms, on this machine's ext4 /tmp. What remains is ext4's journal commit.
 
 use std::fs::File;
 use std::io::{BufWriter, Write};

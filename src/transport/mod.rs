@@ -718,8 +718,9 @@ pub struct ControllerEndpoint {
 }
 
 impl ControllerEndpoint {
-    /// Opens the services on `prefix` in the iceoryx2 `domain` (creating them if the plant
-    /// is not up yet); refuses a second controller. Every torque it sends carries
+    /// Opens the services on `prefix` in the iceoryx2 `domain`, once the plant has created
+    /// them (it waits up to 200 ms for a plant that is setting them up, then creates them
+    /// itself: the plant may come later; see [`Setup`]); refuses a second controller. Every torque it sends carries
     /// `run_token` in its `flags` (0 for a plant started without one). Handshakes are
     /// answered for `joints` (None: the plant's count), so that a plant of another arm refuses
     /// this controller at once.
