@@ -332,11 +332,11 @@ const JOIN_POLL: std::time::Duration = std::time::Duration::from_micros(500);
 
 /// Waits until the event service `name` (the last one a creator sets up, see
 /// [`Services::open`]) is complete, its static and dynamic configs both there, for at most
-/// `limit`, or until a stop is requested; returns whether it is complete. A look never
-/// blocks: iceoryx2's `details` reports a half-created service as absent.
-fn wait_for_creator<S: Service>(node: &Node<S>, name: &str, limit: std::time::Duration) -> bool {
+/// `limit`, or until a stop is requested. A look never blocks: iceoryx2's `details` reports
+/// a half-created service as absent. Whatever it finds, the caller then opens or creates.
+fn wait_for_creator<S: Service>(node: &Node<S>, name: &str, limit: std::time::Duration) {
     let Ok(service) = ServiceName::new(name) else {
-        return false;
+        return; // the caller's open names the bad name
     };
     let start = std::time::Instant::now();
     loop {
@@ -344,11 +344,8 @@ fn wait_for_creator<S: Service>(node: &Node<S>, name: &str, limit: std::time::Du
             S::details(&service, node.config(), MessagingPattern::Event),
             Ok(Some(details)) if details.dynamic_details.is_some()
         );
-        if complete {
-            return true;
-        }
-        if start.elapsed() >= limit || crate::timing::stop_requested() {
-            return false;
+        if complete || start.elapsed() >= limit || crate::timing::stop_requested() {
+            return;
         }
         std::thread::sleep(JOIN_POLL);
     }
