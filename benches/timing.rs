@@ -742,12 +742,19 @@ fn live_section(out: &Path, seconds: f64) -> String {
     )
 }
 
-/// `armhil sim`'s real-time factor on the paper's scenario (its plant loop alone).
-fn sim_real_time_factor(out: &Path) -> f64 {
+/// `armhil sim`'s real-time factor on `seconds` of the paper's scenario, the lockstep rows'
+/// (its plant loop alone: neither the files nor the ideal twin beside it are timed).
+fn sim_real_time_factor(out: &Path, seconds: f64) -> f64 {
     let dir = out.join("sim");
     let _ = std::fs::remove_dir_all(&dir);
     let status = Command::new(armhil_bin("armhil"))
-        .args(["sim", "--no-plots", "--out"])
+        .args([
+            "sim",
+            "--no-plots",
+            "--duration",
+            &seconds.to_string(),
+            "--out",
+        ])
         .arg(&dir)
         .stdout(Stdio::null())
         .status()
@@ -762,12 +769,14 @@ fn sim_real_time_factor(out: &Path) -> f64 {
 /// recorder drops).
 fn lockstep_throughput(out: &Path, seconds: f64, extra: &[&str]) -> (f64, f64, u64) {
     let dir = out.join(format!("lockstep{}", extra.join("").replace('-', "")));
-    let _ = std::fs::remove_dir_all(&dir); // this report's own folder (a run never overwrites one)
-                                           // Each row starts with the disk caught up: the rows before it leave 100 MB and more of
-                                           // recordings not yet written back (this kernel writes back after 600 s), and in ext4's
-                                           // ordered mode the run's closing `fsync` would wait for part of that backlog (by hand: the
-                                           // time outside the loop from about 65 ms to over 200 ms, with 100 MB left dirty before).
-                                           // SAFETY: sync(2) takes no arguments and cannot fail.
+    // This report's own folder from an earlier row of the same name (a run never overwrites
+    // one).
+    let _ = std::fs::remove_dir_all(&dir);
+    // Each row starts with the disk caught up: the rows before it leave 100 MB and more of
+    // recordings not yet written back (this kernel writes back after 600 s), and in ext4's
+    // ordered mode the run's closing `fsync` would wait for part of that backlog (by hand: the
+    // time outside the loop from about 65 ms to over 200 ms, with 100 MB left dirty before).
+    // SAFETY: sync(2) takes no arguments and cannot fail.
     unsafe { libc::sync() };
     let started = Instant::now();
     let status = Command::new(armhil_bin("armhil"))
@@ -1100,7 +1109,7 @@ fn main() {
     }
     md += &format!(
         "| ceiling: `armhil sim` of the same scenario (plant stepped in-process, no wire) | {:.1}x real time | | |\n\n",
-        sim_real_time_factor(&out)
+        sim_real_time_factor(&out, seconds)
     );
     md += &criterion_section();
     std::fs::write(out.join("timing.md"), &md).unwrap();

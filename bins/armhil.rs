@@ -43,6 +43,9 @@ enum Command {
         /// Scenario file (configs/scenarios/*.toml); the built-in ctc_friction scenario
         /// (computed torque on the IRB 120 with friction, the paper's Fig. 10) when absent.
         scenario: Option<PathBuf>,
+        /// Override the scenario's duration, s (as `armhil run --duration`).
+        #[arg(long, allow_negative_numbers = true)]
+        duration: Option<f64>,
         /// Output folder (created); default out/<scenario name>.
         #[arg(long)]
         out: Option<PathBuf>,
@@ -92,9 +95,10 @@ fn main() -> ExitCode {
         Command::Run { hil, out, live } => run_command::run(&hil, out.as_deref(), &live),
         Command::Sim {
             scenario,
+            duration,
             out,
             no_plots,
-        } => sim_command::run(scenario.as_deref(), out.as_deref(), !no_plots),
+        } => sim_command::run(scenario.as_deref(), duration, out.as_deref(), !no_plots),
     }
 }
 

@@ -17,11 +17,25 @@ use armhil::view::{RunView, ViewSetup, RUN_MCAP};
 /// them all, streamed as the run goes.
 const MAX_PLOTTED_ROWS: usize = 20_000;
 
-pub fn run(scenario_path: Option<&Path>, out: Option<&Path>, plots: bool) -> ExitCode {
-    let (scenario, origin) = match armhil::scenario::load_scenario(scenario_path) {
+pub fn run(
+    scenario_path: Option<&Path>,
+    duration_s: Option<f64>,
+    out: Option<&Path>,
+    plots: bool,
+) -> ExitCode {
+    let (mut scenario, origin) = match armhil::scenario::load_scenario(scenario_path) {
         Ok(x) => x,
         Err(e) => return super::bad_input(e),
     };
+    if let Some(d) = duration_s {
+        scenario.duration_s = d;
+        if let Err(mut e) = scenario.validate() {
+            if e.field == "duration_s" {
+                e.field = "--duration".into();
+            }
+            return super::bad_input(e.in_file(&origin));
+        }
+    }
     let robot = match scenario.load_robot() {
         Ok(r) => r,
         Err(e) => return super::bad_input(e),
@@ -151,7 +165,7 @@ fn run_for<const N: usize>(
     // controller (reset at the start, as the plant's).
     let mut ideal_controller = controller.clone();
     let mut ideal_plant = ideal_plant;
-    let mut ideal = match ideal_plant.as_mut() {
+    let ideal = match ideal_plant.as_mut() {
         Some(p) => match Track::<N>::create(
             &ideal_csv,
             &format!("{comment} (ideal model)"),
@@ -164,7 +178,13 @@ fn run_for<const N: usize>(
         None => None,
     };
     let mut plant_run = sim::SimLoop::new(&mut plant, &mut controller, &settings);
-    let streamed = match stream(&mut plant_run, &mut track, ideal.as_mut(), plot_every) {
+    let (mut ideal_track, mut ideal_run) = ideal.unzip();
+    let streamed = match stream(
+        &mut plant_run,
+        ideal_run.as_mut(),
+        (&mut track, ideal_track.as_mut()),
+        plot_every,
+    ) {
         Ok(s) => s,
         Err((path, e)) => return io_failure(&path, e),
     };
@@ -173,7 +193,7 @@ fn run_for<const N: usize>(
         Err(e) => return io_failure(&csv, e),
     };
     let mut written = vec![csv.clone(), mcap.clone()];
-    let ideal = match ideal {
+    let ideal = match ideal_track.zip(ideal_run) {
         Some((t, run)) => match t.finish(&run) {
             Ok(x) => {
                 written.push(ideal_csv.clone());
@@ -219,41 +239,61 @@ fn run_for<const N: usize>(
     diverged_exit(&summary).unwrap_or(ExitCode::SUCCESS)
 }
 
-/// Runs the plant (and its ideal twin, period by period beside it) to the end, streaming
-/// both CSVs, with a progress line every 0.25 s. Returns the largest |q_plant - q_ideal| per
-/// joint (rad) and the plant's wall time (s).
+/// Rows in flight between the loop and the thread that writes them (about 0.7 kB each with
+/// the ideal twin's): the loop runs ahead of the files by up to this many periods.
+const ROWS_IN_FLIGHT: usize = 4096;
+
+/// Runs the plant (and its ideal twin, period by period beside it) to the end, with a
+/// progress line every 0.25 s, while a thread of its own writes the tracks (both CSVs and
+/// run.mcap): the files take about twice the loop's time, and on a second core they no longer
+/// add to it. Returns the largest |q_plant - q_ideal| per joint (rad) and the plant's wall
+/// time (s, its loop alone); a write error stops the run and comes with its file's path.
 fn stream<const N: usize>(
     plant_run: &mut sim::SimLoop<N>,
-    track: &mut Track<N>,
-    mut ideal: Option<&mut (Track<N>, sim::SimLoop<N>)>,
+    mut ideal_run: Option<&mut sim::SimLoop<N>>,
+    (track, mut ideal_track): (&mut Track<N>, Option<&mut Track<N>>),
     plot_every: usize,
 ) -> Result<([f64; N], f64), (PathBuf, std::io::Error)> {
-    let mut max_abs_diff = [0.0_f64; N];
-    let mut last_print = Instant::now();
-    let mut plant_wall = std::time::Duration::ZERO;
-    let duration = plant_run.duration_s();
-    let mut k = 0usize;
-    loop {
-        let started = Instant::now();
-        let Some(row) = plant_run.next_row() else {
-            break;
-        };
-        plant_wall += started.elapsed();
-        track.add(k, &row, plot_every)?;
-        if let Some((ideal_track, ideal_run)) = ideal.as_deref_mut() {
-            let ideal_row = ideal_run.next_row().expect("the twin has as many periods");
-            for i in 0..N {
-                max_abs_diff[i] = max_abs_diff[i].max((row.q[i] - ideal_row.q[i]).abs());
+    let (rows, written) = crossbeam_channel::bounded::<(Row<N>, Option<Row<N>>)>(ROWS_IN_FLIGHT);
+    std::thread::scope(|scope| {
+        let writer = scope.spawn(move || {
+            for (k, (row, ideal_row)) in written.into_iter().enumerate() {
+                track.add(k, &row, plot_every)?;
+                if let (Some(t), Some(r)) = (ideal_track.as_deref_mut(), ideal_row) {
+                    t.add(k, &r, plot_every)?;
+                }
             }
-            ideal_track.add(k, &ideal_row, plot_every)?;
+            Ok(())
+        });
+        let mut max_abs_diff = [0.0_f64; N];
+        let mut last_print = Instant::now();
+        let mut plant_wall = std::time::Duration::ZERO;
+        let duration = plant_run.duration_s();
+        for k in 0.. {
+            let started = Instant::now();
+            let Some(row) = plant_run.next_row() else {
+                break;
+            };
+            plant_wall += started.elapsed();
+            let ideal_row = ideal_run.as_deref_mut().map(|run| {
+                let ideal_row = run.next_row().expect("the twin has as many periods");
+                for i in 0..N {
+                    max_abs_diff[i] = max_abs_diff[i].max((row.q[i] - ideal_row.q[i]).abs());
+                }
+                ideal_row
+            });
+            if k % 100 == 99 && last_print.elapsed().as_secs_f64() >= 0.25 {
+                armhil::note!("  t = {:.2} / {duration:.2} s", row.t);
+                last_print = Instant::now();
+            }
+            if rows.send((row, ideal_row)).is_err() {
+                break; // the writer stopped on an error, which its join gives
+            }
         }
-        if k % 100 == 99 && last_print.elapsed().as_secs_f64() >= 0.25 {
-            armhil::note!("  t = {:.2} / {duration:.2} s", row.t);
-            last_print = Instant::now();
-        }
-        k += 1;
-    }
-    Ok((max_abs_diff, plant_wall.as_secs_f64()))
+        drop(rows);
+        let wrote = writer.join().expect("the track writer does not panic");
+        wrote.map(|()| (max_abs_diff, plant_wall.as_secs_f64()))
+    })
 }
 
 /// Exit code 4 with a message naming the run whose integration broke down, if one did.

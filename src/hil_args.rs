@@ -28,7 +28,7 @@ pub struct HilArgs {
     #[arg(long, value_enum)]
     pub mode: Option<HilMode>,
     /// Override the scenario's duration, s.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub duration: Option<f64>,
     /// Override the torque deadline after each state, µs.
     #[arg(long)]

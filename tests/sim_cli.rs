@@ -228,6 +228,73 @@ fn bad_scenarios_exit_2_naming_field_and_value() {
 }
 
 #[test]
+fn the_duration_option_replaces_the_scenarios_and_is_checked_as_it() {
+    let dir = out_dir("duration");
+    let out = armhil(&[
+        "sim",
+        "--duration",
+        "0.25",
+        "--no-plots",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let table = read_trajectory_csv(&dir.join("trajectory.csv")).unwrap();
+    assert_eq!(table.rows.len(), 251, "0.25 s at 1 kHz, both ends");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["duration_s"], 0.25);
+    std::fs::remove_dir_all(&dir).unwrap();
+    for bad in ["-1", "nan", "0"] {
+        let dir = out_dir("bad-duration");
+        let out = armhil(&["sim", "--duration", bad, "--out", dir.to_str().unwrap()]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "--duration {bad}: {stderr}");
+        assert!(stderr.contains("--duration"), "{stderr}");
+        assert!(!dir.exists(), "nothing may be written on a bad option");
+    }
+}
+
+/// The files are written on a thread of their own beside the loop: a write that fails there
+/// still stops the run with the file's path and the reason, and a failing exit.
+#[test]
+fn a_full_disk_stops_the_sim_with_a_clear_error() {
+    let dir = out_dir("fulldisk");
+    std::fs::create_dir_all(&dir).unwrap();
+    let mounted = Command::new("mount")
+        .args(["-t", "tmpfs", "-o", "size=1m", "tmpfs"])
+        .arg(&dir)
+        .status()
+        .unwrap();
+    assert!(
+        mounted.success(),
+        "mounting a 1 MiB tmpfs needs root (CI runs as root)"
+    );
+    // 20 s write about 28 MB.
+    let run = dir.join("run");
+    let out = armhil(&[
+        "sim",
+        "--duration",
+        "20",
+        "--no-plots",
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    let _ = Command::new("umount").arg(&dir).status();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("No space left on device") && stderr.contains(run.to_str().unwrap()),
+        "{stderr}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn help_is_available_for_every_subcommand() {
     for args in [
         vec!["--help"],
@@ -247,21 +314,9 @@ fn help_is_available_for_every_subcommand() {
 fn a_long_sim_streams_its_rows_to_disk() {
     let dir = out_dir("long");
     std::fs::create_dir_all(&dir).unwrap();
-    let scenario = dir.join("long.toml");
-    let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/scenarios/ctc_friction.toml"),
-    )
-    .unwrap()
-    .replace("duration_s = 2.0", "duration_s = 200.0");
-    std::fs::write(&scenario, text).unwrap();
     let out = dir.join("out");
     let child = Command::new(env!("CARGO_BIN_EXE_armhil"))
-        .args([
-            "sim",
-            scenario.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
+        .args(["sim", "--duration", "200", "--out", out.to_str().unwrap()])
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .spawn()
