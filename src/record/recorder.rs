@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use crossbeam_channel::{bounded, Sender, TrySendError};
+use crossbeam_channel::{bounded, Receiver, Sender, TryRecvError, TrySendError};
 
 use super::csv::push_number;
 use super::writeback::StreamedFile;
@@ -26,6 +26,9 @@ pub const CHANNEL_CAPACITY: usize = 30_000;
 /// How often a waiting loop looks whether the writer has made room. The writer takes about
 /// 11 µs per row, so it writes about 18 rows per look.
 const DRAIN_POLL: Duration = Duration::from_micros(200);
+
+/// How often a lockstep writer that has caught up looks for rows again (see [`next_tick`]).
+const WRITER_POLL: Duration = Duration::from_millis(1);
 
 /// A writer that has taken no row for this long is stuck (a stalled disk): a loop asked to
 /// stop gives up waiting for it.
@@ -98,6 +101,30 @@ pub struct Recorder<const N: usize> {
 /// Extra columns after the `armhil sim` ones.
 pub const HIL_COLUMNS: [&str; 3] = ["rtt_us", "missed", "faulted"];
 
+/// The writer's next tick, None once the loop has closed the channel and it is empty.
+/// - Realtime ([`WhenFull::Drop`]): it sleeps in the channel, and the loop's send wakes it,
+///   off the deadline's path (a period has hundreds of µs to spare).
+/// - Lockstep ([`WhenFull::Wait`]): it looks every [`WRITER_POLL`] when it has caught up,
+///   and is never woken. A writer that waits in the channel takes each row as soon as it is
+///   sent, so it reads the channel's counters right after every write of the loop's; taking
+///   them a millisecond's worth at a time made the default lockstep loop 2 to 7 % faster on
+///   the paper's scenario (benches/README.md), with as many `futex` calls as before.
+fn next_tick<const N: usize>(
+    receiver: &Receiver<TickRecord<N>>,
+    when_full: WhenFull,
+) -> Option<TickRecord<N>> {
+    match when_full {
+        WhenFull::Drop => receiver.recv().ok(),
+        WhenFull::Wait => loop {
+            match receiver.try_recv() {
+                Ok(tick) => return Some(tick),
+                Err(TryRecvError::Empty) => std::thread::sleep(WRITER_POLL),
+                Err(TryRecvError::Disconnected) => return None,
+            }
+        },
+    }
+}
+
 impl<const N: usize> Recorder<N> {
     /// Creates `path` and starts the writer thread (the header is written at once, so a file
     /// that cannot be written fails here, before the run); every tick also goes to `view`.
@@ -145,7 +172,7 @@ impl<const N: usize> Recorder<N> {
                 let mut line = String::with_capacity(1024);
                 let mut written = 0u64;
                 let flag = |set: bool| if set { ",1" } else { ",0" };
-                for tick in receiver {
+                while let Some(tick) = next_tick(&receiver, when_full) {
                     line.clear();
                     format_row(&tick.row, &mut line);
                     push_number(&mut line, tick.round_trip_us);
