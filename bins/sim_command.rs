@@ -23,6 +23,8 @@ pub fn run(
     out: Option<&Path>,
     plots: bool,
 ) -> ExitCode {
+    // Ctrl-C (or SIGTERM) stops the loop; the rows simulated so far are written and closed.
+    armhil::timing::install_stop_handler();
     let (mut scenario, origin) = match armhil::scenario::load_scenario(scenario_path) {
         Ok(x) => x,
         Err(e) => return super::bad_input(e),
@@ -203,7 +205,12 @@ fn run_for<const N: usize>(
         },
         None => None,
     };
-    let (max_abs_diff, wall_time_s) = streamed;
+    let Streamed {
+        max_abs_diff,
+        wall_time_s,
+        interrupted_at_s,
+    } = streamed;
+    let simulated_s = interrupted_at_s.unwrap_or(settings.duration_s);
     let summary = SimSummary {
         scenario: name.clone(),
         duration_s: settings.duration_s,
@@ -212,7 +219,8 @@ fn run_for<const N: usize>(
         ideal_model: ideal.as_ref().map(|(s, _)| s.clone()),
         max_abs_plant_minus_ideal_q_rad: ideal.as_ref().map(|_| max_abs_diff.to_vec()),
         wall_time_s,
-        real_time_factor: settings.duration_s / wall_time_s.max(1e-12),
+        real_time_factor: simulated_s / wall_time_s.max(1e-12),
+        interrupted_at_s,
     };
     let summary_path = out_dir.join("summary.json");
     let json = serde_json::to_string_pretty(&summary).expect("summary serialises");
@@ -236,6 +244,13 @@ fn run_for<const N: usize>(
     if let Err(e) = folder.complete(&[]) {
         return io_failure(out_dir, e);
     }
+    if let Some(t) = interrupted_at_s {
+        armhil::note!(
+            "armhil sim: interrupted by signal {} at t = {t:.3} s: the files hold the rows up to it",
+            armhil::timing::stop_signal()
+        );
+        return ExitCode::from(armhil::exit_code::FAILED);
+    }
     diverged_exit(&summary).unwrap_or(ExitCode::SUCCESS)
 }
 
@@ -243,17 +258,27 @@ fn run_for<const N: usize>(
 /// the ideal twin's): the loop runs ahead of the files by up to this many periods.
 const ROWS_IN_FLIGHT: usize = 4096;
 
-/// Runs the plant (and its ideal twin, period by period beside it) to the end, with a
-/// progress line every 0.25 s, while a thread of its own writes the tracks (both CSVs and
-/// run.mcap): the files take about twice the loop's time, and on a second core they no longer
-/// add to it. Returns the largest |q_plant - q_ideal| per joint (rad) and the plant's wall
-/// time (s, its loop alone); a write error stops the run and comes with its file's path.
+/// What [`stream`] measured.
+struct Streamed<const N: usize> {
+    /// The largest |q_plant - q_ideal| per joint, rad.
+    max_abs_diff: [f64; N],
+    /// The plant's loop alone, s.
+    wall_time_s: f64,
+    /// The last row's time when a signal stopped the run, s.
+    interrupted_at_s: Option<f64>,
+}
+
+/// Runs the plant (and its ideal twin, period by period beside it) to the end or to a
+/// SIGINT/SIGTERM, with a progress line every 0.25 s, while a thread of its own writes the
+/// tracks (both CSVs and run.mcap): the files take about twice the loop's time, and on a
+/// second core they no longer add to it. A write error stops the run and comes with its
+/// file's path.
 fn stream<const N: usize>(
     plant_run: &mut sim::SimLoop<N>,
     mut ideal_run: Option<&mut sim::SimLoop<N>>,
     (track, mut ideal_track): (&mut Track<N>, Option<&mut Track<N>>),
     plot_every: usize,
-) -> Result<([f64; N], f64), (PathBuf, std::io::Error)> {
+) -> Result<Streamed<N>, (PathBuf, std::io::Error)> {
     let (rows, written) = crossbeam_channel::bounded::<(Row<N>, Option<Row<N>>)>(ROWS_IN_FLIGHT);
     std::thread::scope(|scope| {
         let writer = scope.spawn(move || {
@@ -269,12 +294,18 @@ fn stream<const N: usize>(
         let mut last_print = Instant::now();
         let mut plant_wall = std::time::Duration::ZERO;
         let duration = plant_run.duration_s();
+        let (mut interrupted_at_s, mut last_t) = (None, 0.0);
         for k in 0.. {
+            if armhil::timing::stop_requested() {
+                interrupted_at_s = Some(last_t);
+                break;
+            }
             let started = Instant::now();
             let Some(row) = plant_run.next_row() else {
                 break;
             };
             plant_wall += started.elapsed();
+            last_t = row.t;
             let ideal_row = ideal_run.as_deref_mut().map(|run| {
                 let ideal_row = run.next_row().expect("the twin has as many periods");
                 for i in 0..N {
@@ -292,7 +323,11 @@ fn stream<const N: usize>(
         }
         drop(rows);
         let wrote = writer.join().expect("the track writer does not panic");
-        wrote.map(|()| (max_abs_diff, plant_wall.as_secs_f64()))
+        wrote.map(|()| Streamed {
+            max_abs_diff,
+            wall_time_s: plant_wall.as_secs_f64(),
+            interrupted_at_s,
+        })
     })
 }
 

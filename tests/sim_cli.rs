@@ -294,6 +294,61 @@ fn a_full_disk_stops_the_sim_with_a_clear_error() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Ctrl-C stops a long sim: every row simulated before it is in the files, whole, the
+/// folder is complete, summary.json says where it stopped, and the exit says it failed (1).
+#[test]
+fn ctrl_c_stops_the_sim_and_keeps_every_row_it_made() {
+    let dir = out_dir("ctrl-c");
+    // 1000 simulated s take several seconds: the signal comes long before the end.
+    let child = Command::new(env!("CARGO_BIN_EXE_armhil"))
+        .args([
+            "sim",
+            "--duration",
+            "1000",
+            "--no-plots",
+            "--out",
+            dir.to_str().unwrap(),
+        ])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The folder and its files exist only once the handler is installed (the first thing
+    // the command does); give the loop a moment beyond that.
+    let csv = dir.join("trajectory.csv");
+    let started = std::time::Instant::now();
+    while !csv.exists() && started.elapsed() < std::time::Duration::from_secs(60) {
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    // SAFETY: kill(2) on our own child.
+    unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("interrupted by signal 2"), "{stderr}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let stopped_at = summary["interrupted_at_s"].as_f64().unwrap();
+    assert!(stopped_at > 0.0 && stopped_at < 1000.0, "{stopped_at}");
+    for name in ["trajectory.csv", "trajectory_ideal.csv"] {
+        let table = read_trajectory_csv(&dir.join(name)).unwrap();
+        let last = table.rows.last().unwrap();
+        assert_eq!(
+            last.len(),
+            table.columns.len(),
+            "{name}: the last row is whole"
+        );
+        assert_eq!(last[0], stopped_at, "{name}: rows up to the stop");
+        assert_eq!(table.rows.len(), (stopped_at * 1000.0).round() as usize + 1);
+    }
+    assert!(
+        !dir.join(armhil::record::RUNNING_MARKER).exists(),
+        "the folder is complete"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn help_is_available_for_every_subcommand() {
     for args in [

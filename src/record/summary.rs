@@ -152,6 +152,9 @@ pub struct SimSummary {
     /// Wall-clock time of the plant run, s, and simulated seconds per wall second.
     pub wall_time_s: f64,
     pub real_time_factor: f64,
+    /// The time of the last row written when SIGINT or SIGTERM stopped the run, s (None: it
+    /// ran to its end). The files and this summary hold the rows up to it.
+    pub interrupted_at_s: Option<f64>,
 }
 
 fn row(label: &str, values: &[f64], fmt: &dyn Fn(f64) -> String) -> String {
@@ -207,10 +210,16 @@ impl SimSummary {
             f.friction_solver_unconverged,
             f.state_resets
         ));
-        lines.push(format!(
-            "{} s simulated in {:.3} s wall ({:.0}x real time)",
-            self.duration_s, self.wall_time_s, self.real_time_factor
-        ));
+        lines.push(match self.interrupted_at_s {
+            None => format!(
+                "{} s simulated in {:.3} s wall ({:.0}x real time)",
+                self.duration_s, self.wall_time_s, self.real_time_factor
+            ),
+            Some(t) => format!(
+                "interrupted: {t:.3} of {} s simulated in {:.3} s wall ({:.0}x real time)",
+                self.duration_s, self.wall_time_s, self.real_time_factor
+            ),
+        });
         lines.join("\n")
     }
 }
