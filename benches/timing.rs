@@ -373,6 +373,8 @@ fn rendezvous(tag: &str) -> PathBuf {
     std::env::temp_dir().join(format!("armhil-bench-{}-{tag}", std::process::id()))
 }
 
+/// The harness's iceoryx2 domain, for its transport rows and for the `armhil run` commands
+/// it starts (removed at the end: nothing is left in the default domain).
 const DOMAIN: &str = "armhilbench_";
 
 fn pong_main(transport: Transport, dir: &Path, cpu: usize) {
@@ -620,6 +622,8 @@ fn e2e_with(out: &Path, tag: &str, seconds: f64, hog: bool, extra: &[&str]) -> s
     let status = Command::new(armhil_bin("armhil"))
         .args([
             "run",
+            "--domain",
+            DOMAIN,
             "--prefix",
             &format!("bench-{tag}"),
             "--require",
@@ -782,6 +786,8 @@ fn lockstep_throughput(out: &Path, seconds: f64, extra: &[&str]) -> (f64, f64, u
     let status = Command::new(armhil_bin("armhil"))
         .args([
             "run",
+            "--domain",
+            DOMAIN,
             "--prefix",
             "bench-lockstep",
             "--mode",
