@@ -65,9 +65,11 @@ struct Args {
     /// (repeatable; retried until it answers, and again whenever the link drops).
     #[arg(long, value_name = "ENDPOINT")]
     connect: Vec<String>,
-    /// SCHED_FIFO priority of every bridge thread, Zenoh's included (they inherit it), when
-    /// permitted; below the plant's (80) and the controller's (70) defaults. The presence
-    /// thread (the node-list scans) runs under SCHED_OTHER.
+    /// SCHED_FIFO priority of the bridge's threads, Zenoh's included (they inherit it), when
+    /// permitted; the two sample pumps run one above it (at most 99), so that a sample from
+    /// the local peer never waits behind Zenoh's threads. Below the plant's (80) and the
+    /// controller's (70) defaults. The presence thread (the node-list scans) runs under
+    /// SCHED_OTHER.
     #[arg(long, default_value_t = 60, value_parser = clap::value_parser!(i32).range(1..=99))]
     rt_priority: i32,
     /// Pin the bridge (all its threads) to this CPU. Default: its peer's default core (0, the

@@ -65,6 +65,20 @@ fn node_name(prefix: &str, direction: &str) -> String {
     format!("armhil-bridge.{prefix}.{direction}")
 }
 
+/// Raises the calling pump one SCHED_FIFO priority above the bridge's other threads (Zenoh's).
+/// A pump is woken by its local peer (the plant's state, the controller's torque) on the
+/// peer's core; at the bridge's own priority it would wait there behind Zenoh's receive
+/// threads finishing the previous sample (their tails after the callback, a woken sibling
+/// worker): 8 to 14 µs at the median on this project's machine, 2 to 4 µs above them
+/// (docs/remote-controllers.md). Under SCHED_OTHER (`--no-rt`, or no permission) it stays.
+fn run_above_zenoh(name: &str) {
+    if let Err(e) = armhil::timing::raise_fifo_by_one() {
+        eprintln!(
+            "armhil-bridge: warning: the {name} thread stays at the priority of Zenoh's threads: {e}"
+        );
+    }
+}
+
 /// Starts the thread that opens the inbound ports with `open` (iceoryx2's ipc ports stay on
 /// the thread that made them) and runs `body`; returns once the ports are open.
 fn spawn_outgoing<P: 'static>(
@@ -73,10 +87,12 @@ fn spawn_outgoing<P: 'static>(
     body: impl FnOnce(P) + Send + 'static,
 ) -> Result<JoinHandle<()>, String> {
     let (ready_tx, ready_rx) = mpsc::channel();
+    let thread_name = name.to_string();
     let thread = std::thread::Builder::new()
         .name(name.to_string())
         .spawn(move || match open() {
             Ok(ports) => {
+                run_above_zenoh(&thread_name);
                 let _ = ready_tx.send(Ok(()));
                 body(ports);
             }

@@ -98,6 +98,26 @@ pub fn leave_fifo() -> std::io::Result<()> {
     set_scheduler(libc::SCHED_OTHER, 0)
 }
 
+/// Raises the calling thread one SCHED_FIFO priority above the one it runs at (at most 99),
+/// so that, on its core, it runs before the process's other threads of that priority once
+/// they are runnable together. Ok(None) when the thread is not under SCHED_FIFO (nothing to
+/// raise); Ok(Some(p)) gives the new priority.
+pub fn raise_fifo_by_one() -> std::io::Result<Option<i32>> {
+    // SAFETY: pid 0 is the calling thread.
+    let policy = unsafe { libc::sched_getscheduler(0) };
+    if policy != libc::SCHED_FIFO {
+        return Ok(None);
+    }
+    let mut param = libc::sched_param { sched_priority: 0 };
+    // SAFETY: valid out-pointer; pid 0 is the calling thread.
+    if unsafe { libc::sched_getparam(0, &mut param) } != 0 {
+        return Err(std::io::Error::last_os_error());
+    }
+    let raised = (param.sched_priority + 1).min(99);
+    set_scheduler(libc::SCHED_FIFO, raised)?;
+    Ok(Some(raised))
+}
+
 /// `sched_setscheduler` of the calling thread (pid 0) to `policy` at `priority`.
 fn set_scheduler(policy: i32, priority: i32) -> std::io::Result<()> {
     let param = libc::sched_param {
@@ -119,4 +139,39 @@ pub fn apply_or_warn(tool: &str, options: &RtOptions) -> RtGuard {
         crate::note!("{tool}: warning: {w} (continuing without it)");
     }
     guard
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn current_priority() -> i32 {
+        let mut param = libc::sched_param { sched_priority: -1 };
+        // SAFETY: valid out-pointer; pid 0 is the calling thread.
+        assert_eq!(unsafe { libc::sched_getparam(0, &mut param) }, 0);
+        param.sched_priority
+    }
+
+    #[test]
+    fn a_fifo_thread_is_raised_by_one_and_no_further_than_99_and_others_are_left_alone() {
+        // A thread of its own: the test harness's threads keep their policy.
+        std::thread::spawn(|| {
+            assert_eq!(raise_fifo_by_one().unwrap(), None, "SCHED_OTHER stays");
+            // SAFETY: pid 0 is the calling thread.
+            assert_eq!(unsafe { libc::sched_getscheduler(0) }, libc::SCHED_OTHER);
+            if set_scheduler(libc::SCHED_FIFO, 10).is_err() {
+                // Without CAP_SYS_NICE there is no FIFO thread to raise; what that case does
+                // is asserted above.
+                return;
+            }
+            assert_eq!(raise_fifo_by_one().unwrap(), Some(11));
+            assert_eq!(current_priority(), 11);
+            set_scheduler(libc::SCHED_FIFO, 99).unwrap();
+            assert_eq!(raise_fifo_by_one().unwrap(), Some(99));
+            assert_eq!(current_priority(), 99);
+            leave_fifo().unwrap();
+        })
+        .join()
+        .unwrap();
+    }
 }
