@@ -31,11 +31,8 @@ pub fn run(
     };
     if let Some(d) = duration_s {
         scenario.duration_s = d;
-        if let Err(mut e) = scenario.validate() {
-            if e.field == "duration_s" {
-                e.field = "--duration".into();
-            }
-            return super::bad_input(e.in_file(&origin));
+        if let Err(e) = scenario.validate() {
+            return super::bad_input(e.set_by("duration_s", "--duration").in_file(&origin));
         }
     }
     let robot = match scenario.load_robot() {

@@ -150,7 +150,7 @@ impl HilArgs {
     }
 
     /// A validation error on a field that an option set is reported under the option's name.
-    fn name_the_option(&self, mut e: config::FieldError) -> config::FieldError {
+    fn name_the_option(&self, e: config::FieldError) -> config::FieldError {
         let overridden = [
             ("duration_s", "--duration", self.duration.is_some()),
             (
@@ -164,13 +164,10 @@ impl HilArgs {
                 self.require.is_some(),
             ),
         ];
-        if let Some((_, flag, _)) = overridden
+        overridden
             .iter()
-            .find(|(field, _, set)| *set && e.field == *field)
-        {
-            e.field = flag.to_string();
-        }
-        e
+            .filter(|(_, _, set)| *set)
+            .fold(e, |e, (field, flag, _)| e.set_by(field, flag))
     }
 
     /// `--prefix` and `--domain` are valid iceoryx2 name parts.

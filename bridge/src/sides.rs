@@ -71,8 +71,9 @@ fn node_name(prefix: &str, direction: &str) -> String {
 /// threads finishing the previous sample (their tails after the callback, a woken sibling
 /// worker): 8 to 14 µs at the median on this project's machine, 2 to 4 µs above them
 /// (docs/remote-controllers.md). Under SCHED_OTHER (`--no-rt`, or no permission) it stays.
-fn run_above_zenoh(name: &str) {
+fn run_above_zenoh() {
     if let Err(e) = armhil::timing::raise_fifo_by_one() {
+        let name = std::thread::current().name().unwrap_or("pump").to_string();
         eprintln!(
             "armhil-bridge: warning: the {name} thread stays at the priority of Zenoh's threads: {e}"
         );
@@ -87,12 +88,11 @@ fn spawn_outgoing<P: 'static>(
     body: impl FnOnce(P) + Send + 'static,
 ) -> Result<JoinHandle<()>, String> {
     let (ready_tx, ready_rx) = mpsc::channel();
-    let thread_name = name.to_string();
     let thread = std::thread::Builder::new()
         .name(name.to_string())
         .spawn(move || match open() {
             Ok(ports) => {
-                run_above_zenoh(&thread_name);
+                run_above_zenoh();
                 let _ = ready_tx.send(Ok(()));
                 body(ports);
             }

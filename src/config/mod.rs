@@ -64,6 +64,15 @@ impl FieldError {
         }
     }
 
+    /// The error under the name of the command-line option that set `field`, when it is
+    /// that field's (`--duration` for `duration_s`): the user typed the option, not the key.
+    pub fn set_by(mut self, field: &str, option: &str) -> Self {
+        if self.field == field {
+            self.field = option.into();
+        }
+        self
+    }
+
     /// Attaches the file name.
     pub fn in_file(self, file: &Path) -> ConfigError {
         ConfigError::Invalid {
