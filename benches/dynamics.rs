@@ -14,6 +14,8 @@
 use std::hint::black_box;
 use std::time::Instant;
 
+#[path = "common/help.rs"]
+mod help;
 use armhil::config;
 use armhil::dynamics::{self, euler_lagrange, JointVector, Workspace};
 use armhil::model::RobotModel;
@@ -140,7 +142,22 @@ fn robot<const N: usize>(
         .collect()
 }
 
+/// What `--help` prints.
+const USAGE: &str = "\
+Rigid-body dynamics of the IRB 120 and the Panda, ns per call: the minimum, p10 and median
+of batch means, the functions taking turns batch by batch. Writes
+target/bench-report/dynamics.md.
+
+Usage: cargo bench --bench dynamics [-- OPTIONS]
+
+Options:
+  --batches B   batches per function (default 1500)
+  --calls K     calls per batch (default 1000)
+  -h, --help    this text
+";
+
 fn main() {
+    help::exit_if_asked(USAGE);
     let args: Vec<String> = std::env::args().skip(1).collect();
     let value = |flag: &str, default: usize| {
         args.iter()

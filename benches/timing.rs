@@ -1,7 +1,7 @@
 //! Timing benchmarks on the machine's two cores (a harness, not criterion: it needs two
 //! processes and absolute clocks). Nothing here asserts a time.
 //!
-//! `cargo bench --bench timing` (about 5 min; `-- --quick` for about 1 min; `--transport-only`
+//! `cargo bench --bench timing` (about 7 min; `-- --quick` for about 2 min; `--transport-only`
 //! for the transport tables alone, `--transports iox2-events,pipe` for some of their rows) writes
 //! `target/bench-report/timing.md` with the tables, .hgrm files and PNG plots:
 //! - transport: state/torque round trip between two processes, flat out and paced at 1 kHz,
@@ -28,6 +28,8 @@ use std::time::{Duration, Instant};
 #[path = "../tests/common/domain.rs"]
 mod domain;
 
+#[path = "common/help.rs"]
+mod help;
 use armhil::timing::{self, monotonic_ns, LatencyHistogram, RtOptions, TickWait};
 use armhil::transport::{futex, ControllerEndpoint, PlantEndpoint, Wakeup};
 use armhil::wire::{plant_flags, StateSample, TorqueSample};
@@ -148,7 +150,11 @@ impl Side for Iox2Ping {
         let s = StateSample::new(seq, 0.0, &[0.0; 6], &[0.0; 6], plant_flags::RUNNING);
         let published = self.0.publish_state(s).unwrap();
         let w = self.0.wait_torque(seq, published + 1_000_000_000, self.1);
-        assert!(w.sample.is_some(), "no answer in 1 s");
+        // After Ctrl-C the wait returns at once; the row is then dropped.
+        assert!(
+            w.sample.is_some() || timing::stop_requested(),
+            "no answer in 1 s"
+        );
     }
     fn stop(&mut self) {
         let s = StateSample::new(u64::MAX, 0.0, &[0.0; 6], &[0.0; 6], plant_flags::STOPPING);
@@ -530,6 +536,39 @@ fn transport_row(
     h
 }
 
+/// The last line of timing.md while the harness still measures.
+const IN_PROGRESS: &str = "\n*The run goes on: the sections above are complete.*\n";
+
+/// Writes the report as far as it goes (so that Ctrl-C loses only the section in progress),
+/// then stops the harness there if Ctrl-C came.
+fn checkpoint(out: &Path, md: &str) {
+    let _ = std::fs::write(out.join("timing.md"), format!("{md}{IN_PROGRESS}"));
+    stop_if_asked(out);
+}
+
+/// After SIGINT or SIGTERM: marks timing.md as stopped, removes the harness's iceoryx2
+/// domain and exits 130; the rows of a command that the signal cut short are not reported.
+fn stop_if_asked(out: &Path) {
+    if !timing::stop_requested() {
+        return;
+    }
+    let signal = timing::stop_signal();
+    let path = out.join("timing.md");
+    let kept = match std::fs::read_to_string(&path) {
+        Ok(text) => {
+            let note = format!(
+                "\n*Stopped by signal {signal}: the sections above are complete, the rest was not measured.*\n"
+            );
+            let _ = std::fs::write(&path, text.replace(IN_PROGRESS, &note));
+            format!("{} holds the sections measured before it", path.display())
+        }
+        Err(_) => "no section was complete".into(),
+    };
+    domain::remove_domain(DOMAIN);
+    eprintln!("timing: stopped by signal {signal}: {kept}");
+    std::process::exit(130);
+}
+
 /// Wake-up lateness at 1 kHz on core 0.
 fn jitter_row(
     name: &str,
@@ -641,6 +680,7 @@ fn e2e_with(out: &Path, tag: &str, seconds: f64, hog: bool, extra: &[&str]) -> s
         let _ = h.kill();
         let _ = h.wait();
     }
+    stop_if_asked(out);
     assert!(status.code().is_some(), "armhil run died");
     serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap()
 }
@@ -763,6 +803,7 @@ fn sim_real_time_factor(out: &Path, seconds: f64) -> f64 {
         .stdout(Stdio::null())
         .status()
         .unwrap();
+    stop_if_asked(out);
     assert!(status.success());
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
@@ -801,6 +842,7 @@ fn lockstep_throughput(out: &Path, seconds: f64, extra: &[&str]) -> (f64, f64, u
         .stdout(Stdio::null())
         .status()
         .unwrap();
+    stop_if_asked(out);
     assert!(status.success());
     let whole = seconds / started.elapsed().as_secs_f64();
     let report: serde_json::Value =
@@ -867,7 +909,27 @@ fn criterion_section() -> String {
     )
 }
 
+/// What `--help` prints.
+const USAGE: &str = "\
+Timing on the machine's two cores: round trips of armhil's transports beside their floors,
+wake-up lateness beside a cyclictest-style baseline, end-to-end realtime runs, the live
+view's cost and lockstep throughput. Writes target/bench-report/timing.md (tables, .hgrm
+files, PNG plots). The realtime settings (SCHED_FIFO, PM-QoS) need root.
+
+Usage: cargo build --release && cargo bench --bench timing [-- OPTIONS]
+
+Options:
+  --quick                 shorter runs (about 2 min instead of 7)
+  --transport-only        the round-trip tables alone
+  --transports TAG,...    some transport rows only (the floors always run): iox2-events,
+                          iox2-stock, iox2-busy, udp, unix
+  --rounds R              the transport rows take turns R times (default 5, 3 with --quick)
+  --out DIR               where the report goes (default target/bench-report)
+  -h, --help              this text
+";
+
 fn main() {
+    help::exit_if_asked(USAGE);
     let args: Vec<String> = std::env::args().collect();
     let value = |flag: &str| {
         args.iter()
@@ -875,6 +937,9 @@ fn main() {
             .and_then(|i| args.get(i + 1))
             .cloned()
     };
+    // Ctrl-C: a pong is ended by its ping, as always; the harness ends the row or run in
+    // progress and stops with what it saved (see `stop_if_asked`).
+    timing::install_stop_handler();
     if value("--role").as_deref() == Some("pong") {
         let transport = Transport::from_tag(&value("--transport").unwrap());
         pong_main(
@@ -948,6 +1013,7 @@ fn main() {
                         t.name()
                     );
                     let h = transport_row(t, pong_cpu, paced, share);
+                    stop_if_asked(&out); // a row that Ctrl-C cut short is not kept
                     match measured.iter_mut().find(|(m, _)| *m == t) {
                         Some((_, all)) => all.histogram.add(&h.histogram).unwrap(),
                         None => measured.push((t, h)),
@@ -988,6 +1054,7 @@ fn main() {
         )
         .unwrap();
         md += &format!("\n![{label}]({png})\n\n");
+        checkpoint(&out, &md);
     }
 
     if args.iter().any(|a| a == "--transport-only") {
@@ -1058,6 +1125,7 @@ fn main() {
     for h in &all {
         write_hgrm(&out, h);
     }
+    checkpoint(&out, &md);
     let late_baseline = {
         let hist = &baseline.histogram;
         hist.len() - hist.count_between(0, 500_000)
@@ -1090,8 +1158,10 @@ fn main() {
         e2e_rows.join("\n"),
         baseline.count()
     );
+    checkpoint(&out, &md);
 
     md += &live_section(&out, e2e_s.min(30.0));
+    checkpoint(&out, &md);
 
     // Lockstep.
     let seconds = if quick { 5.0 } else { 20.0 };

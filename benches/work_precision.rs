@@ -27,6 +27,8 @@ use std::time::Instant;
 #[path = "../tests/common/trajectory_csv.rs"]
 mod trajectory_csv;
 
+#[path = "common/help.rs"]
+mod help;
 use armhil::plant::Integrator;
 use armhil::plot::{plot_work_precision, WorkPrecisionSeries};
 use armhil::scenario::Scenario;
@@ -54,7 +56,23 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// What `--help` prints.
+const USAGE: &str = "\
+Work-precision of the plant's integrators beside MuJoCo's (when its Python package is
+installed) on the frictionless open-loop reference scenario: error against cost per
+simulated second. Writes target/bench-report/work-precision.{md,png}.
+
+Usage: cargo bench --bench work_precision [-- OPTIONS]
+
+Options:
+  --repeats R              timed rounds per setting (default 11)
+  --mujoco-python PYTHON   a Python with `mujoco` installed (default $ARMHIL_MUJOCO_PYTHON,
+                           else python3)
+  -h, --help               this text
+";
+
 fn main() {
+    help::exit_if_asked(USAGE);
     let args: Vec<String> = std::env::args().skip(1).collect();
     let value = |flag: &str| {
         args.iter()

@@ -22,6 +22,8 @@
 /// The tests' domain cleanup (it removes a domain this program owns).
 #[path = "../../tests/common/domain.rs"]
 mod domain;
+#[path = "../../benches/common/help.rs"]
+mod help;
 #[path = "../src/link.rs"]
 #[allow(dead_code, unused_imports)]
 // the bridge's items this bench does not use, and its unit tests
@@ -77,7 +79,25 @@ const LINKS: [Link; 6] = [
     },
 ];
 
+/// What `--help` prints.
+const USAGE: &str = "\
+The controller on another host, measured: armhil through two bridges beside raw Zenoh
+ping-pongs and a raw UDP ping-pong (the floor) over the same link, in the same run, paced at
+1 kHz. Writes target/bench-report/remote.md. The realtime settings need root.
+
+Usage: cargo build --release --workspace && cargo bench -p armhil-bridge --bench remote [-- OPTIONS]
+
+Options:
+  --seconds S     length of each measurement (default 10)
+  --rounds R      how often each is repeated, alternating (default 3; the table gives medians)
+  --direct-only   the direct link alone (no link emulator)
+  --netns         each side in a network namespace of its own, joined by a veth pair, with
+                  tc netem on the emulated links (root, iproute2)
+  -h, --help      this text
+";
+
 fn main() {
+    help::exit_if_asked(USAGE);
     let args: Vec<String> = std::env::args().skip(1).collect();
     if let Some(i) = args.iter().position(|a| a == "--role") {
         role(&args[i + 1..]);
@@ -99,6 +119,9 @@ fn main() {
     } else {
         &LINKS[..]
     };
+    // Ctrl-C ends the measurement in progress, then the table is made of what was measured
+    // (and the namespaces, with --netns, are removed).
+    armhil::timing::install_stop_handler();
     let _pm_qos = armhil::timing::apply_rt(&RtOptions {
         cpu_dma_latency_zero: true,
         ..RtOptions::default()
@@ -108,17 +131,28 @@ fn main() {
         .as_ref()
         .map_or_else(Sides::loopback, Namespaces::sides);
     let mut rows = Vec::new();
+    let mut rounds_measured = rounds;
     for (i, link) in links.iter().enumerate() {
         if armhil::timing::stop_requested() {
             break;
         }
-        rows.extend(measure(link, &sides, seconds, rounds, i == 0));
+        let (link_rows, link_rounds) = measure(link, &sides, seconds, rounds, i == 0);
+        rows.extend(link_rows);
+        rounds_measured = rounds_measured.min(link_rounds);
     }
-    let table = markdown(&rows, seconds, rounds);
-    println!("{table}");
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/bench-report");
-    let _ = std::fs::create_dir_all(&dir);
-    let _ = std::fs::write(dir.join("remote.md"), &table);
+    if rows.is_empty() {
+        eprintln!("remote bench: stopped before a round was complete: nothing to report");
+    } else {
+        let table = markdown(&rows, seconds, rounds_measured);
+        println!("{table}");
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/bench-report");
+        let _ = std::fs::create_dir_all(&dir);
+        let _ = std::fs::write(dir.join("remote.md"), &table);
+    }
+    drop(hosts); // the namespaces go before the exit
+    if armhil::timing::stop_requested() {
+        std::process::exit(130);
+    }
 }
 
 /// Where each side runs: a command prefix (`ip netns exec NS`) and its address.
@@ -159,7 +193,6 @@ impl Namespaces {
             plant: format!("armhil-p{id}"),
             controller: format!("armhil-c{id}"),
         };
-        armhil::timing::install_stop_handler();
         ip(&["netns", "add", &hosts.plant]);
         ip(&["netns", "add", &hosts.controller]);
         ip(&[
@@ -271,7 +304,14 @@ impl Ports {
 
 /// The rows of one link: the floors, armhil with the bridges on their peers' cores (the
 /// default), and with `placements`, armhil with the bridges unpinned too (same floors).
-fn measure(link: &Link, sides: &Sides, seconds: u64, rounds: usize, placements: bool) -> Vec<Row> {
+/// The link's rows and how many rounds went into them (fewer than `rounds` after Ctrl-C).
+fn measure(
+    link: &Link,
+    sides: &Sides,
+    seconds: u64,
+    rounds: usize,
+    placements: bool,
+) -> (Vec<Row>, usize) {
     let name = link.name;
     let ports = Ports::new(&sides.controller_addr, link.emulated.is_some());
     let _emulator = link.emulated.map(|(delay, jitter, loss)| {
@@ -328,6 +368,26 @@ fn measure(link: &Link, sides: &Sides, seconds: u64, rounds: usize, placements: 
         if placements {
             unpinned.push(through_bridges(sides, &ports, seconds, false, deadline));
         }
+        // Ctrl-C cut this round short: the rounds before it make the table.
+        if armhil::timing::stop_requested() {
+            for runs in [
+                &mut udp,
+                &mut zenoh,
+                &mut zenoh_standard,
+                &mut pinned,
+                &mut unpinned,
+            ] {
+                runs.truncate(round - 1);
+            }
+            eprintln!(
+                "remote bench: stopped: {name} has {} of {rounds} rounds",
+                round - 1
+            );
+            break;
+        }
+    }
+    if pinned.is_empty() {
+        return (Vec::new(), 0);
     }
     let row = |link: String, armhil: &[Value]| Row {
         link,
@@ -340,7 +400,7 @@ fn measure(link: &Link, sides: &Sides, seconds: u64, rounds: usize, placements: 
     if placements {
         rows.push(row(format!("{name}, bridges unpinned"), &unpinned));
     }
-    rows
+    (rows, pinned.len())
 }
 
 /// The bench's two iceoryx2 domains, removed when a measurement ends, also when it panics.
@@ -389,6 +449,9 @@ fn median(runs: &[Value]) -> Value {
 
 /// Starts the echo on the controller's side, runs the pinger on the plant's, returns its JSON.
 fn ping_pong(sides: &Sides, echo: &[String], ping: &[String]) -> Value {
+    if armhil::timing::stop_requested() {
+        return Value::Null; // as in `through_bridges`
+    }
     let mut echo = command(&sides.controller_prefix, &me(), echo)
         .spawn()
         .expect("start the echo");
@@ -399,6 +462,9 @@ fn ping_pong(sides: &Sides, echo: &[String], ping: &[String]) -> Value {
         .expect("run the pinger");
     let _ = echo.kill();
     let _ = echo.wait();
+    if armhil::timing::stop_requested() {
+        return Value::Null; // Ctrl-C reached the pinger too; the round is dropped
+    }
     serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
         panic!(
             "pinger output: {e}: {}",
@@ -442,6 +508,9 @@ fn through_bridges(
     pinned: bool,
     deadline_us: u64,
 ) -> Value {
+    if armhil::timing::stop_requested() {
+        return Value::Null; // after Ctrl-C the round is dropped: measure nothing more
+    }
     let id = std::process::id();
     let out = std::env::temp_dir().join(format!("armhil-remote-bench-{id}"));
     let _ = std::fs::remove_dir_all(&out);
@@ -547,10 +616,14 @@ fn through_bridges(
     for mut b in [bp, bc] {
         let _ = b.wait();
     }
-    let report: Value = std::fs::read_to_string(run_dir.join("report.json"))
+    let report: Value = match std::fs::read_to_string(run_dir.join("report.json"))
         .ok()
         .and_then(|t| serde_json::from_str(&t).ok())
-        .unwrap_or_else(|| panic!("armhil-plant wrote no report ({plant:?})"));
+    {
+        Some(report) => report,
+        None if armhil::timing::stop_requested() => return Value::Null, // the round is dropped
+        None => panic!("armhil-plant wrote no report ({plant:?})"),
+    };
     let plant_bridge: Value = std::fs::read_to_string(&plant_json)
         .ok()
         .and_then(|t| serde_json::from_str(&t).ok())
