@@ -2,11 +2,13 @@
 //! ping-pongs (on the bridges' low-latency transport, and on Zenoh's standard one) and a raw
 //! UDP ping-pong (the floor) over the same link, in the same run. Nothing here asserts a time.
 //!
-//! `cargo bench -p armhil-bridge --bench remote` measures over loopback (about 1 min).
-//! `... -- --netns` (root, iproute2 and tc's netem) puts each side in a network namespace of its
-//! own, joined by a veth pair, and repeats the three for each link below (netem on both ends,
-//! so the delay is each way); only addresses inside those namespaces are used, and the
-//! namespaces go when the bench ends (also on Ctrl-C or a failure). `--seconds S` sets the
+//! `cargo bench -p armhil-bridge --bench remote` measures over loopback (about 15 minutes;
+//! `-- --direct-only --rounds 5 --seconds 5` about 3). `... -- --netns` (root, iproute2) puts
+//! each side in a network namespace of its own, joined by a veth pair, and repeats the three
+//! for each link below; only addresses inside those namespaces are used, and the namespaces go
+//! when the bench ends (also on Ctrl-C or a failure). Delay, jitter and loss come from the
+//! bench's own link emulator on the controller's side (`link_emulator`, each way), not from
+//! `tc netem`: this machine's kernel has no `sch_netem`. `--seconds S` sets the
 //! length of each measurement (default 10), `--rounds R` how often each is repeated (default 3,
 //! alternating; the table gives medians), `--direct-only` measures the direct link alone. The markdown table is printed and written to
 //! `target/bench-report/remote.md`.
@@ -91,8 +93,9 @@ Options:
   --seconds S     length of each measurement (default 10)
   --rounds R      how often each is repeated, alternating (default 3; the table gives medians)
   --direct-only   the direct link alone (no link emulator)
-  --netns         each side in a network namespace of its own, joined by a veth pair, with
-                  tc netem on the emulated links (root, iproute2)
+  --netns         each side in a network namespace of its own, joined by a veth pair (root,
+                  iproute2); the emulated links' delay and loss come from the bench's own
+                  link emulator
   -h, --help      this text
 ";
 
