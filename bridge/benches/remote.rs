@@ -306,8 +306,8 @@ impl Ports {
 }
 
 /// The rows of one link: the floors, armhil with the bridges on their peers' cores (the
-/// default), and with `placements`, armhil with the bridges unpinned too (same floors).
-/// The link's rows and how many rounds went into them (fewer than `rounds` after Ctrl-C).
+/// default), and with `placements`, armhil with the bridges unpinned too (same floors); and
+/// how many rounds went into them (fewer than `rounds` after Ctrl-C, none: no rows).
 fn measure(
     link: &Link,
     sides: &Sides,
@@ -453,7 +453,7 @@ fn median(runs: &[Value]) -> Value {
 /// Starts the echo on the controller's side, runs the pinger on the plant's, returns its JSON.
 fn ping_pong(sides: &Sides, echo: &[String], ping: &[String]) -> Value {
     if armhil::timing::stop_requested() {
-        return Value::Null; // as in `through_bridges`
+        return Value::Null; // after Ctrl-C the round is dropped: measure nothing more
     }
     let mut echo = command(&sides.controller_prefix, &me(), echo)
         .spawn()
