@@ -79,6 +79,7 @@ def main():
         ]
     ]
     pids = [b.pid for b in bridges]
+    controller = None
     try:
         controller = subprocess.Popen(
             [binary("armhil-controller"), "--domain", domain_controller, "--prefix", tag],
@@ -99,8 +100,11 @@ def main():
                 set_priority(pids, priority)
                 priority_of_second[second] = priority
         plant.wait()
+        recordings = glob.glob(os.path.join(run, "**", "trajectory.csv"), recursive=True)
+        if not recordings:
+            raise SystemExit(f"armhil-plant exited with {plant.returncode} and wrote no trajectory.csv")
         controller.wait()
-        with open(glob.glob(os.path.join(run, "**", "trajectory.csv"), recursive=True)[0]) as f:
+        with open(recordings[0]) as f:
             rows = list(csv.reader(line for line in f if not line.startswith("#")))
         header = rows[0]
         t_col, rtt_col = header.index("t"), header.index("rtt_us")
@@ -115,9 +119,11 @@ def main():
             n, p50, p90, p99 = percentiles(samples[priority])
             print(f"pumps at SCHED_FIFO {priority}: n {n}  p50 {p50:.1f}  p90 {p90:.1f}  p99 {p99:.1f}")
     finally:
-        for bridge in bridges:
-            bridge.send_signal(2)
-            bridge.wait()
+        # A plant that failed leaves its controller waiting: it goes with the bridges.
+        for process in ([controller] if controller else []) + bridges:
+            if process.poll() is None:
+                process.send_signal(2)
+            process.wait()
         shutil.rmtree(out, ignore_errors=True)
         for leftover in glob.glob(f"/dev/shm/{tag}*"):
             os.remove(leftover)
