@@ -19,14 +19,16 @@ pub fn aba<const N: usize>(
     update_joint_angles(model, ws, q);
     // Pass 1: velocities, velocity-product accelerations c_i and bias forces p_i.
     for i in 0..N {
-        let vj = ws.axis[i] * qd[i];
-        let v = if i == 0 {
-            vj
+        let x = joint!(ws, i);
+        let axis = &ws.axis[i];
+        let v_parent = if i == 0 {
+            Motion::ZERO
         } else {
-            joint!(ws, i).motion_to_child(&ws.velocity[i - 1]) + vj
+            x.motion_to_child(&ws.velocity[i - 1])
         };
+        let v = x.plus_axis_times(&v_parent, axis, qd[i]);
         ws.velocity[i] = v;
-        ws.acceleration[i] = v.cross_motion(&vj); // c_i, reused as storage
+        ws.acceleration[i] = x.cross_axis_times(&v, axis, qd[i]); // c_i, reused as storage
         let inertia = ws.body_inertia[i];
         ws.articulated[i] = ArticulatedInertia::rigid(&inertia);
         ws.force[i] = v.cross_force(&(inertia * v)); // p_i, reused as storage
@@ -57,10 +59,11 @@ pub fn aba<const N: usize>(
     let mut qdd = JointVector::<N>::zeros();
     let mut a_parent = Motion::new(nalgebra::Vector3::zeros(), -model.gravity);
     for i in 0..N {
-        let a_prime = joint!(ws, i).motion_to_child(&a_parent) + ws.acceleration[i];
+        let x = joint!(ws, i);
+        let a_prime = x.motion_to_child(&a_parent) + ws.acceleration[i];
         let qdd_i = (ws.u_scalar[i] - a_prime.dot(&ws.u_vec[i])) * ws.d_inv[i];
         qdd[i] = qdd_i;
-        a_parent = a_prime + ws.axis[i] * qdd_i;
+        a_parent = x.plus_axis_times(&a_prime, &ws.axis[i], qdd_i);
     }
     qdd
 }

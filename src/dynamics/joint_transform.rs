@@ -330,6 +330,33 @@ impl<'a> JointTransform<'a> {
         }
     }
 
+    /// `m + s r` for the joint's motion axis `s` and a joint rate `r` (a velocity `q̇_i`,
+    /// rad/s, or an acceleration `q̈_i`, rad/s²): `ω_z + r` when factored.
+    #[inline(always)]
+    pub(crate) fn plus_axis_times(&self, m: &Motion, axis: &Motion, r: f64) -> Motion {
+        match self.frame {
+            JointFrame::Twist { .. } => Motion {
+                ang: Vector3::new(m.ang.x, m.ang.y, m.ang.z + r),
+                lin: m.lin,
+            },
+            JointFrame::General => *m + *axis * r,
+        }
+    }
+
+    /// `v ×ₘ (s r)`, the velocity-product acceleration of a joint turning at `r` (rad/s) in a
+    /// body moving at `v`, rad/s² and m/s²: `r (ω_y, -ω_x, 0, v_y, -v_x, 0)` when factored
+    /// (`s = (e_z, 0)`).
+    #[inline(always)]
+    pub(crate) fn cross_axis_times(&self, v: &Motion, axis: &Motion, r: f64) -> Motion {
+        match self.frame {
+            JointFrame::Twist { .. } => Motion {
+                ang: Vector3::new(v.ang.y * r, -(v.ang.x * r), 0.0),
+                lin: Vector3::new(v.lin.y * r, -(v.lin.x * r), 0.0),
+            },
+            JointFrame::General => v.cross_motion(&(*axis * r)),
+        }
+    }
+
     /// `I^A s` for the joint's motion axis `s`: [`ArticulatedInertia::times_angular_z`]
     /// when factored.
     #[inline(always)]

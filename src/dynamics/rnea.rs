@@ -26,9 +26,12 @@ pub fn rnea<const N: usize>(
         } else {
             (ws.velocity[i - 1], ws.acceleration[i - 1])
         };
-        let vj = s * qd[i];
-        let v = x.motion_to_child(&v_parent) + vj;
-        let a = x.motion_to_child(&a_parent) + s * qdd[i] + v.cross_motion(&vj);
+        let v = x.plus_axis_times(&x.motion_to_child(&v_parent), &s, qd[i]);
+        let a = x.plus_axis_times(
+            &(x.motion_to_child(&a_parent) + x.cross_axis_times(&v, &s, qd[i])),
+            &s,
+            qdd[i],
+        );
         let inertia = ws.body_inertia[i];
         ws.force[i] = inertia * a + v.cross_force(&(inertia * v));
         ws.velocity[i] = v;
