@@ -81,7 +81,13 @@ impl ArticulatedInertia {
         let pbt = skew_times(p, &b.transpose());
         // -[p]C'[p] = -(pc [p]): row r of pc [p] is -(p × pc_r)ᵀ, so -[p]C'[p] has
         // (p × pc_r)_k at (r, k); its upper triangle is enough.
-        let w = [0, 1, 2].map(|r| p.cross(&pc.row(r).transpose()));
+        // Written out: `[T; 3]::map` is a call of its own where the compiler does not inline
+        // it (it did not in the plant's step), with the rows passed through memory.
+        let w = [
+            p.cross(&pc.row(0).transpose()),
+            p.cross(&pc.row(1).transpose()),
+            p.cross(&pc.row(2).transpose()),
+        ];
         ArticulatedInertia {
             angular: a
                 + sum_with_transpose(&pbt)

@@ -169,11 +169,13 @@ impl SignedPermutation {
     /// `P M Pᵀ`: entry `(r, k)` is `sign[r] sign[k] M[col[r], col[k]]` (moves and signs).
     #[inline(always)]
     fn congruence(&self, m: &Matrix3<f64>) -> Matrix3<f64> {
-        let picked = self.rows.pick(columns(m)).map(|v| {
+        let entries = |v: Vector3<f64>| {
             let [a, b, c] = self.rows.pick([v.x, v.y, v.z]);
             Vector3::new(a, b, c)
-        });
-        Matrix3::from_columns(&picked).component_mul(&self.congruence_sign)
+        };
+        let [c0, c1, c2] = self.rows.pick(columns(m));
+        Matrix3::from_columns(&[entries(c0), entries(c1), entries(c2)])
+            .component_mul(&self.congruence_sign)
     }
 
     /// `P S Pᵀ` for a symmetric `S`: the diagonal moves (`S[col r, col r]`, no sign), and the
@@ -211,7 +213,12 @@ fn rotate_z(c: f64, s: f64, v: &Vector3<f64>) -> Vector3<f64> {
 /// mix (`· R_zᵀ`: `(c l₀ - s l₁, s l₀ + c l₁, l₂)`).
 #[inline(always)]
 fn rotate_z_congruence(c: f64, s: f64, m: &Matrix3<f64>) -> Matrix3<f64> {
-    let [l0, l1, l2] = columns(m).map(|v| rotate_z(c, s, &v));
+    let [m0, m1, m2] = columns(m);
+    let [l0, l1, l2] = [
+        rotate_z(c, s, &m0),
+        rotate_z(c, s, &m1),
+        rotate_z(c, s, &m2),
+    ];
     Matrix3::from_columns(&[l0 * c - l1 * s, l0 * s + l1 * c, l2])
 }
 
