@@ -614,6 +614,14 @@ pub(crate) mod tests {
         let (ia, ib) = (x.inertia_times_axis(&inertia, &axis), inertia * axis);
         assert_eq!((ia.ang, ia.lin), (ib.ang, ib.lin));
         assert_eq!(x.axis_dot(&axis, &f), axis.dot(&f));
+        let m = Motion::new(Vector3::new(0.3, -1.2, 2.0), Vector3::new(-4.0, 0.5, 1.5));
+        let (sa, sb) = (x.plus_axis_times(&m, &axis, 1.7), m + axis * 1.7);
+        assert_eq!((sa.ang, sa.lin), (sb.ang, sb.lin));
+        let (ca, cb) = (
+            x.cross_axis_times(&m, &axis, 1.7),
+            m.cross_motion(&(axis * 1.7)),
+        );
+        assert_eq!((ca.ang, ca.lin), (cb.ang, cb.lin));
         let v = Vector3::new(0.7, -2.1, 0.4);
         assert!((x.vector_to_parent(&v) - dense.rotation * v).amax() < 1e-15);
         assert!((x.vector_to_child(&v) - dense.rotation.transpose() * v).amax() < 1e-15);
@@ -694,6 +702,9 @@ pub(crate) mod tests {
         let a = crate::dynamics::aba(&model, &mut factored, &q, &qd, &qd);
         let a_dense = crate::dynamics::aba(&model, &mut dense, &q, &qd, &qd);
         assert!((a - a_dense).amax() < 1e-12 * a_dense.amax());
+        let tau = crate::dynamics::rnea(&model, &mut factored, &q, &qd, &qd);
+        let tau_dense = crate::dynamics::rnea(&model, &mut dense, &q, &qd, &qd);
+        assert!((tau - tau_dense).amax() < 1e-12 * tau_dense.amax());
         let g = crate::dynamics::gravity(&model, &mut factored, &q);
         let g_dense = crate::dynamics::gravity(&model, &mut dense, &q);
         assert!((g - g_dense).amax() < 1e-12 * g_dense.amax());
