@@ -342,6 +342,8 @@ impl<'a> JointTransform<'a> {
     #[inline(always)]
     pub(crate) fn plus_axis_times(&self, m: &Motion, axis: &Motion, r: f64) -> Motion {
         match self.frame {
+            // A new motion, not `ω_z += r` on a copy: that store into one lane of a vector
+            // just loaded made ABA 13 % slower on the IRB 120 (benches/README.md).
             JointFrame::Twist { .. } => Motion {
                 ang: Vector3::new(m.ang.x, m.ang.y, m.ang.z + r),
                 lin: m.lin,
