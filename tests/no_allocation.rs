@@ -128,6 +128,9 @@ fn plant_step_and_controller_update_do_not_allocate() {
         if k % 50 == 7 {
             tau[2] = f64::NAN;
         }
+        if k % 2 == 0 {
+            plant.prepare(); // as the HIL plant does while it waits for the torque
+        }
         plant.step(&tau);
     }
     let after = allocations();

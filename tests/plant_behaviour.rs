@@ -6,6 +6,7 @@ mod common;
 
 use std::path::Path;
 
+use armhil::control::Controller;
 use armhil::dynamics::{self, JointVector, Workspace};
 use armhil::model::{FrictionParams, RobotModel};
 use armhil::plant::{
@@ -495,5 +496,58 @@ fn a_continuous_input_is_evaluated_once_per_integrator_stage() {
                 "{integrator:?} x{substeps}: {t} vs {e}"
             );
         }
+    }
+}
+
+/// Torques of the paper's computed-torque run on the plant with friction (stick and slip on
+/// every joint), recorded once.
+fn paper_torques(steps: usize) -> Vec<JointVector<6>> {
+    let mut setup =
+        armhil::scenario::build::<6>(&scenario("ctc_friction"), common::irb120()).unwrap();
+    let mut plant = plant_with(PlantOptions::default());
+    (0..steps)
+        .map(|k| {
+            let (q, qd) = *plant.measured();
+            let tau = setup.controller.update(k as f64 * 1e-3, &q, &qd);
+            plant.step(&tau);
+            tau
+        })
+        .collect()
+}
+
+#[test]
+fn a_step_prepared_while_waiting_is_bit_identical_to_one_that_is_not() {
+    let torques = paper_torques(1500);
+    for (substeps, end_stops) in [(1, None), (2, Some(EndStops::default()))] {
+        let options = PlantOptions {
+            substeps,
+            end_stops,
+            ..PlantOptions::default()
+        };
+        let (mut plain, mut prepared) = (plant_with(options), plant_with(options));
+        for (k, tau) in torques.iter().enumerate() {
+            // As the HIL plant does: prepare between publishing a state and its torque, once
+            // in a while twice, or before a braked period (what it prepared is stale then).
+            prepared.prepare();
+            if k % 97 == 3 {
+                prepared.prepare();
+            }
+            if k % 389 == 11 {
+                plain.step_braked();
+                prepared.step_braked();
+            }
+            plain.step(tau);
+            prepared.step(tau);
+            let (a, b) = (plain.state(), prepared.state());
+            let bits = |s: &armhil::plant::PlantState<6>| {
+                s.q.iter()
+                    .chain(s.qd.iter())
+                    .map(|x| x.to_bits())
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(bits(a), bits(b), "substeps {substeps}, step {k}");
+        }
+        assert!(plain.faults().is_clean(), "{:?}", plain.faults());
+        assert_eq!(plain.friction_work(), prepared.friction_work());
     }
 }

@@ -110,8 +110,14 @@ struct PlantLoop<'a, const N: usize> {
     loop_wall_time_s: f64,
     /// This tick's wake-up lateness, µs (NaN: none measured), for the recording.
     wake_lateness_us: f64,
-    /// The last plant step's compute time, µs (NaN: none yet), for the recording.
+    /// The last plant step's compute time, µs (NaN: none yet), for the recording: its
+    /// preparation while the torque was awaited plus the step after it arrived.
     step_us: f64,
+    /// Whether the plant prepares each step while it waits for the torque: unless the
+    /// controller is placed on its core, where the two take turns and nothing overlaps.
+    prepare_ahead: bool,
+    /// This tick's [`Plant::prepare`](crate::plant::Plant::prepare) time, ns.
+    prepare_ns: u64,
 }
 
 /// Runs the plant side of a HIL scenario; returns the report (also written to `out_dir`).
@@ -217,6 +223,8 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
             loop_wall_time_s: 0.0,
             wake_lateness_us: f64::NAN,
             step_us: f64::NAN,
+            prepare_ahead: !hil.shares_a_core(),
+            prepare_ns: 0,
         })
     }
 
@@ -384,6 +392,7 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
         self.counters.stale_torques += stale;
         self.counters.invalid_torques += invalid;
         let published = self.publish(k, flags)?;
+        self.prepare_step(last);
         let wait = if self.lockstep {
             self.wait_lockstep(k, flags)?
         } else {
@@ -440,6 +449,17 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
         self.apply(k, &command, missed, (rtt_us, compute_us), !last);
         self.wake_lateness_us = f64::NAN;
         Ok(())
+    }
+
+    /// While the controller computes: the part of the coming step that needs no torque
+    /// (none on the run's last tick, nor while braked), timed into `prepare_ns`.
+    fn prepare_step(&mut self, last: bool) {
+        self.prepare_ns = 0;
+        if self.prepare_ahead && !last && !self.misses.faulted() {
+            let before = monotonic_ns();
+            self.setup.plant.prepare();
+            self.prepare_ns = monotonic_ns() - before;
+        }
     }
 
     /// Lockstep: waits for torque k however long it takes, while the controller lives. After
@@ -510,7 +530,7 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
         if step {
             let before = monotonic_ns();
             self.advance();
-            let step_ns = monotonic_ns() - before;
+            let step_ns = monotonic_ns() - before + self.prepare_ns;
             self.latency.step_compute.record_ns(step_ns);
             self.step_us = step_ns as f64 / 1e3;
         }

@@ -3,7 +3,9 @@
 //!
 //! One [`Plant::step`] covers `[t_k, t_k + period)` in a short pipeline:
 //! 1. actuate: sanitise the command (NaN/inf/out of range are counted, never applied);
-//! 2. per substep `h`: accelerate (rigid `q̈` by ABA with the drive's limits and end stops),
+//! 2. per substep `h`: accelerate (rigid `q̈` with the drive's limits and end stops: by ABA,
+//!    or, with friction on, as `M⁻¹ (τ - h(q, q̇))` at the substep's start, see
+//!    [`Plant::prepare`]),
 //!    friction (backward Euler for the velocity, `M (q̇⁺ - q̇ - h q̈) + h τ_F(q̇⁺) = 0`, which
 //!    gives the friction torque `τ_F* = τ_F(q̇⁺)` that sticking or sliding needs over the
 //!    substep), integrate (RK4 with `τ_F*` held, or semi-implicit Euler `q⁺ = q + h q̇⁺`).
@@ -28,6 +30,8 @@ pub use options::{
 
 use actuation::LimitsHit;
 use sensor::Sensor;
+
+use nalgebra::{Cholesky, Const};
 
 use crate::dynamics::{self, JointVector, Workspace};
 use crate::model::RobotModel;
@@ -80,6 +84,21 @@ pub struct Plant<const N: usize> {
     /// on the plant's workspace does): the friction update at the end of a step and the one
     /// at the start of the next see the same `q`.
     mass_q: Option<JointVector<N>>,
+    /// The torque-free part of the next substep's first stage, once computed for its state.
+    torque_free: Option<TorqueFree<N>>,
+}
+
+/// What a substep's first stage needs of its start `(q, q̇)` before the torque is known, with
+/// friction on (the friction update factorises `M(q)` there anyway): `q̈ = M⁻¹ (τ - h)`.
+#[derive(Clone, Copy, Debug)]
+struct TorqueFree<const N: usize> {
+    q: JointVector<N>,
+    qd: JointVector<N>,
+    /// `h(q, q̇) = C(q, q̇) q̇ + g(q)`, N m.
+    bias: JointVector<N>,
+    /// `M(q)` with armature, factorised; None if it is not positive definite (a non-finite
+    /// state).
+    mass: Option<Cholesky<f64, Const<N>>>,
 }
 
 impl<const N: usize> Plant<N> {
@@ -120,6 +139,7 @@ impl<const N: usize> Plant<N> {
             friction_work: JointVector::<N>::zeros(),
             faults: FaultCounters::default(),
             mass_q: None,
+            torque_free: None,
         };
         plant.sense();
         plant
@@ -171,6 +191,18 @@ impl<const N: usize> Plant<N> {
     /// Control period, s.
     pub fn period_s(&self) -> f64 {
         self.period_s
+    }
+
+    /// Computes what the next period's first stage needs before its torque is known (with
+    /// friction on: `M(q)`, its factorisation and `h(q, q̇)` at the current state; nothing
+    /// otherwise). A HIL plant calls it while it waits for the controller, so that the step
+    /// after the torque arrives is shorter; a step without it computes the same thing itself,
+    /// so results are bit-identical either way.
+    pub fn prepare(&mut self) {
+        if self.options.friction {
+            let (q, qd) = (self.state.q, self.state.qd);
+            self.torque_free_at(&q, &qd);
+        }
     }
 
     /// One period with the brakes on (the safe state after a fault): the arm holds its
@@ -233,7 +265,17 @@ impl<const N: usize> Plant<N> {
             } else {
                 input.torque(t0, &q0, &v0)
             };
-            let a0 = self.acceleration(&command, &q0, &v0, &no_bias, &mut hit, &mut touching);
+            let a0 = if self.options.friction {
+                let tau =
+                    self.applied_torque(&command, &q0, &v0, &no_bias, &mut hit, &mut touching);
+                let first = self.torque_free_at(&q0, &v0);
+                match first.mass {
+                    Some(mass) => mass.solve(&(tau - first.bias)),
+                    None => JointVector::<N>::from_element(f64::NAN),
+                }
+            } else {
+                self.acceleration(&command, &q0, &v0, &no_bias, &mut hit, &mut touching)
+            };
             let (friction, a_first) = match self.friction(&(v0 + a0 * h), h) {
                 Some(update) => (update.torque, (update.velocity - v0) / h),
                 None => (no_bias, a0),
@@ -279,10 +321,26 @@ impl<const N: usize> Plant<N> {
     }
 
     /// Rigid-body acceleration under the motor `command` (N m) with drive limits and end
-    /// stops, minus a held friction torque `friction` (N m), rad/s².
+    /// stops, minus a held friction torque `friction` (N m), rad/s², by ABA.
     #[inline]
     fn acceleration(
         &mut self,
+        command: &JointVector<N>,
+        q: &JointVector<N>,
+        qd: &JointVector<N>,
+        friction: &JointVector<N>,
+        hit: &mut LimitsHit,
+        touching: &mut bool,
+    ) -> JointVector<N> {
+        let tau = self.applied_torque(command, q, qd, friction, hit, touching);
+        dynamics::aba(&self.model, &mut self.ws, q, qd, &tau)
+    }
+
+    /// The joint torque the rigid bodies feel, N m: the drive's output for `command` (limits
+    /// applied), plus the end stops' spring-damper, minus the held `friction`.
+    #[inline]
+    fn applied_torque(
+        &self,
         command: &JointVector<N>,
         q: &JointVector<N>,
         qd: &JointVector<N>,
@@ -302,7 +360,41 @@ impl<const N: usize> Plant<N> {
                 &mut tau,
             );
         }
-        dynamics::aba(&self.model, &mut self.ws, q, qd, &tau)
+        tau
+    }
+
+    /// The torque-free part of a first stage at `(q, q̇)`, computed unless it already is.
+    fn torque_free_at(&mut self, q: &JointVector<N>, qd: &JointVector<N>) -> TorqueFree<N> {
+        let same_bits = |a: &JointVector<N>, b: &JointVector<N>| {
+            a.iter()
+                .zip(b.iter())
+                .all(|(x, y)| x.to_bits() == y.to_bits())
+        };
+        if let Some(ready) = self.torque_free {
+            // Bit for bit (not `==`, for which -0.0 is 0.0): the same inputs, the same result.
+            if same_bits(&ready.q, q) && same_bits(&ready.qd, qd) {
+                return ready;
+            }
+        }
+        let bias = dynamics::nonlinear_effects(&self.model, &mut self.ws, q, qd);
+        self.compute_mass_matrix(q);
+        let mass = self.ws.mass_matrix.cholesky();
+        let ready = TorqueFree {
+            q: *q,
+            qd: *qd,
+            bias,
+            mass,
+        };
+        self.torque_free = Some(ready);
+        ready
+    }
+
+    /// Fills the workspace's `M(q)` with armature (kg m²) by CRBA, unless it holds it.
+    fn compute_mass_matrix(&mut self, q: &JointVector<N>) {
+        if self.mass_q != Some(*q) {
+            dynamics::crba(&self.model, &mut self.ws, q);
+            self.mass_q = Some(*q);
+        }
     }
 
     /// Classic RK4 over `h` on `(q, q̇)` with the friction torque held; the first stage's
@@ -343,10 +435,8 @@ impl<const N: usize> Plant<N> {
         if !self.options.friction {
             return None;
         }
-        if self.mass_q != Some(self.state.q) {
-            dynamics::crba(&self.model, &mut self.ws, &self.state.q);
-            self.mass_q = Some(self.state.q);
-        }
+        let q = self.state.q;
+        self.compute_mass_matrix(&q);
         let update = implicit_friction_update(&self.model, &self.ws.mass_matrix, predicted, h);
         if !update.converged {
             self.faults.friction_solver_unconverged += 1;

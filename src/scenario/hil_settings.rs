@@ -77,6 +77,12 @@ impl HilConfig {
         }
     }
 
+    /// Whether the plant and the controller are placed on one CPU (then they take turns, and
+    /// nothing the plant does while it waits overlaps the controller's work).
+    pub fn shares_a_core(&self) -> bool {
+        self.plant_cpu.is_some() && self.plant_cpu == self.effective_controller_cpu()
+    }
+
     /// The same without real-time settings: no pinning, no SCHED_FIFO, no mlockall, no
     /// PM-QoS (`--no-rt`; for a process that applies its own, or shares the cores).
     pub fn without_rt(self) -> Self {
@@ -141,6 +147,10 @@ mod tests {
             ..lockstep.clone()
         };
         assert_eq!(placed.effective_controller_cpu(), Some(1));
-        assert_eq!(lockstep.without_rt().effective_controller_cpu(), None);
+        assert!(lockstep.shares_a_core());
+        assert!(!realtime.shares_a_core() && !spinning.shares_a_core() && !placed.shares_a_core());
+        let unpinned = lockstep.without_rt();
+        assert_eq!(unpinned.effective_controller_cpu(), None);
+        assert!(!unpinned.shares_a_core());
     }
 }

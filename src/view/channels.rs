@@ -30,7 +30,7 @@ const TIMING_SCHEMA: &str = r#"{"title":"armhil.Timing","type":"object","propert
 "round_trip_us":{"type":["number","null"],"description":"state publish to torque receive, us (null on a miss)"},
 "wake_lateness_us":{"type":["number","null"],"description":"plant wake-up after the tick's deadline, us (null in lockstep)"},
 "controller_compute_us":{"type":["number","null"],"description":"compute time the controller reported, us (null on a miss)"},
-"plant_step_us":{"type":["number","null"],"description":"the plant step that produced this state, us"},
+"plant_step_us":{"type":["number","null"],"description":"the plant's compute for the step that produced this state (what it prepared while it awaited the torque plus the step), us"},
 "missed":{"type":"boolean","description":"no torque by the deadline"},
 "faulted":{"type":"boolean","description":"the plant was braked over this period"}}}"#;
 
