@@ -21,6 +21,16 @@ fn lockstep_pair_is_bit_identical_to_the_offline_run() {
     lockstep_pair("lockstep", "futex");
 }
 
+/// Unpinned (`--no-rt`), the two sides are not placed on one core, so the plant prepares each
+/// step's torque-free part while the controller computes: the run is still the offline one.
+#[test]
+fn a_lockstep_pair_that_prepares_its_steps_is_the_offline_run() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("prepared");
+    run_placed_lockstep_pair(&iso, "futex", &["--no-rt"]);
+    iso.assert_clean();
+}
+
 /// A controller that wakes and is woken through iceoryx2's stock ipc events (as a raw
 /// iceoryx2 peer is) drives the plant exactly as an armhil one does.
 #[test]
@@ -73,8 +83,14 @@ fn lockstep_pair(tag: &str, wakeup: &str) {
 }
 
 fn run_lockstep_pair(iso: &Isolation, wakeup: &str) {
-    let plant = iso.plant(&["--mode", "lockstep"]);
-    let controller = iso.controller(&["--mode", "lockstep", "--wakeup", wakeup]);
+    run_placed_lockstep_pair(iso, wakeup, &[]);
+}
+
+/// [`run_lockstep_pair`] with `placement` (e.g. `--no-rt`) given to both sides.
+fn run_placed_lockstep_pair(iso: &Isolation, wakeup: &str, placement: &[&str]) {
+    let plant = iso.plant(&[&["--mode", "lockstep"], placement].concat());
+    let controller =
+        iso.controller(&[&["--mode", "lockstep", "--wakeup", wakeup], placement].concat());
     let c = finish(controller, LIMIT);
     let p = finish(plant, LIMIT);
     assert!(p.status.success(), "plant: {}", stderr(&p));

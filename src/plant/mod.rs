@@ -265,16 +265,15 @@ impl<const N: usize> Plant<N> {
             } else {
                 input.torque(t0, &q0, &v0)
             };
+            let tau = self.applied_torque(&command, &q0, &v0, &no_bias, &mut hit, &mut touching);
             let a0 = if self.options.friction {
-                let tau =
-                    self.applied_torque(&command, &q0, &v0, &no_bias, &mut hit, &mut touching);
                 let first = self.torque_free_at(&q0, &v0);
                 match first.mass {
                     Some(mass) => mass.solve(&(tau - first.bias)),
                     None => JointVector::<N>::from_element(f64::NAN),
                 }
             } else {
-                self.acceleration(&command, &q0, &v0, &no_bias, &mut hit, &mut touching)
+                dynamics::aba(&self.model, &mut self.ws, &q0, &v0, &tau)
             };
             let (friction, a_first) = match self.friction(&(v0 + a0 * h), h) {
                 Some(update) => (update.torque, (update.velocity - v0) / h),
@@ -318,22 +317,6 @@ impl<const N: usize> Plant<N> {
         self.measured = self
             .sensor
             .measure(&self.state.q, &self.state.qd, self.period_s);
-    }
-
-    /// Rigid-body acceleration under the motor `command` (N m) with drive limits and end
-    /// stops, minus a held friction torque `friction` (N m), rad/s², by ABA.
-    #[inline]
-    fn acceleration(
-        &mut self,
-        command: &JointVector<N>,
-        q: &JointVector<N>,
-        qd: &JointVector<N>,
-        friction: &JointVector<N>,
-        hit: &mut LimitsHit,
-        touching: &mut bool,
-    ) -> JointVector<N> {
-        let tau = self.applied_torque(command, q, qd, friction, hit, touching);
-        dynamics::aba(&self.model, &mut self.ws, q, qd, &tau)
     }
 
     /// The joint torque the rigid bodies feel, N m: the drive's output for `command` (limits
@@ -416,7 +399,8 @@ impl<const N: usize> Plant<N> {
         let v2 = v0 + a1 * (h / 2.0);
         let mut stage = |plant: &mut Self, t: f64, q: &JointVector<N>, v: &JointVector<N>| {
             let command = input.torque(t, q, v);
-            plant.acceleration(&command, q, v, friction, hit, touching)
+            let tau = plant.applied_torque(&command, q, v, friction, hit, touching);
+            dynamics::aba(&plant.model, &mut plant.ws, q, v, &tau)
         };
         let a2 = stage(self, t0 + h / 2.0, &q2, &v2);
         let q3 = q0 + v2 * (h / 2.0);
