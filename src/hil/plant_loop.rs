@@ -116,8 +116,6 @@ struct PlantLoop<'a, const N: usize> {
     /// Whether the plant prepares each step while it waits for the torque: unless the
     /// controller is placed on its core, where the two take turns and nothing overlaps.
     prepare_ahead: bool,
-    /// This tick's [`Plant::prepare`](crate::plant::Plant::prepare) time, ns.
-    prepare_ns: u64,
 }
 
 /// Runs the plant side of a HIL scenario; returns the report (also written to `out_dir`).
@@ -224,7 +222,6 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
             wake_lateness_us: f64::NAN,
             step_us: f64::NAN,
             prepare_ahead: !hil.shares_a_core(),
-            prepare_ns: 0,
         })
     }
 
@@ -364,7 +361,7 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
             self.counters.ticks += 1;
             let held = self.last_torque;
             self.wake_lateness_us = f64::NAN;
-            self.apply(k, &held, true, (f64::NAN, f64::NAN), true);
+            self.apply(k, &held, true, (f64::NAN, f64::NAN), Some(0));
             k += 1;
         }
         k
@@ -392,7 +389,7 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
         self.counters.stale_torques += stale;
         self.counters.invalid_torques += invalid;
         let published = self.publish(k, flags)?;
-        self.prepare_step(last);
+        let prepare_ns = self.prepare_step(last);
         let wait = if self.lockstep {
             self.wait_lockstep(k, flags)?
         } else {
@@ -446,20 +443,21 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
                 (held, true, f64::NAN)
             }
         };
-        self.apply(k, &command, missed, (rtt_us, compute_us), !last);
+        let step = (!last).then_some(prepare_ns);
+        self.apply(k, &command, missed, (rtt_us, compute_us), step);
         self.wake_lateness_us = f64::NAN;
         Ok(())
     }
 
     /// While the controller computes: the part of the coming step that needs no torque
-    /// (none on the run's last tick, nor while braked), timed into `prepare_ns`.
-    fn prepare_step(&mut self, last: bool) {
-        self.prepare_ns = 0;
-        if self.prepare_ahead && !last && !self.misses.faulted() {
-            let before = monotonic_ns();
-            self.setup.plant.prepare();
-            self.prepare_ns = monotonic_ns() - before;
+    /// (none on the run's last tick, nor while braked). Returns the time it took, ns.
+    fn prepare_step(&mut self, last: bool) -> u64 {
+        if !self.prepare_ahead || last || self.misses.faulted() {
+            return 0;
         }
+        let before = monotonic_ns();
+        self.setup.plant.prepare();
+        monotonic_ns() - before
     }
 
     /// Lockstep: waits for torque k however long it takes, while the controller lives. After
@@ -515,22 +513,23 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
     }
 
     /// Tick k's update: actuate `command` (sanitised, or none while braked), record the tick
-    /// with its (round trip, controller compute) µs, then, unless it is the run's last, step
-    /// the plant over the period (timed).
+    /// with its (round trip, controller compute) µs, then, unless it is the run's last
+    /// (`step` None), step the plant over the period, timed with the `step` ns its
+    /// preparation took.
     fn apply(
         &mut self,
         k: u64,
         command: &JointVector<N>,
         missed: bool,
         answer_us: (f64, f64),
-        step: bool,
+        step: Option<u64>,
     ) {
         let applied = self.actuate(command);
         self.record_tick(k, &applied, missed, answer_us);
-        if step {
+        if let Some(prepare_ns) = step {
             let before = monotonic_ns();
             self.advance();
-            let step_ns = monotonic_ns() - before + self.prepare_ns;
+            let step_ns = monotonic_ns() - before + prepare_ns;
             self.latency.step_compute.record_ns(step_ns);
             self.step_us = step_ns as f64 / 1e3;
         }

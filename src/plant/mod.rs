@@ -80,11 +80,9 @@ pub struct Plant<const N: usize> {
     stop_damping: JointVector<N>,
     friction_work: JointVector<N>,
     faults: FaultCounters,
-    /// The configuration whose `M(q)` the workspace holds (`crba` fills it; nothing else
-    /// on the plant's workspace does): the friction update at the end of a step and the one
-    /// at the start of the next see the same `q`.
-    mass_q: Option<JointVector<N>>,
     /// The torque-free part of the next substep's first stage, once computed for its state.
+    /// The workspace's `M(q)` is that state's too (only `crba` writes it, and only here), so
+    /// the friction update that follows the first stage uses it as it is.
     torque_free: Option<TorqueFree<N>>,
 }
 
@@ -138,7 +136,6 @@ impl<const N: usize> Plant<N> {
             stop_damping,
             friction_work: JointVector::<N>::zeros(),
             faults: FaultCounters::default(),
-            mass_q: None,
             torque_free: None,
         };
         plant.sense();
@@ -211,7 +208,6 @@ impl<const N: usize> Plant<N> {
         self.state.qd = JointVector::<N>::zeros();
         self.state.t += self.period_s;
         self.applied = JointVector::<N>::zeros();
-        self.mass_q = None;
         self.sense();
     }
 
@@ -360,8 +356,7 @@ impl<const N: usize> Plant<N> {
             }
         }
         let bias = dynamics::nonlinear_effects(&self.model, &mut self.ws, q, qd);
-        self.compute_mass_matrix(q);
-        let mass = self.ws.mass_matrix.cholesky();
+        let mass = dynamics::crba(&self.model, &mut self.ws, q).cholesky();
         let ready = TorqueFree {
             q: *q,
             qd: *qd,
@@ -370,14 +365,6 @@ impl<const N: usize> Plant<N> {
         };
         self.torque_free = Some(ready);
         ready
-    }
-
-    /// Fills the workspace's `M(q)` with armature (kg m²) by CRBA, unless it holds it.
-    fn compute_mass_matrix(&mut self, q: &JointVector<N>) {
-        if self.mass_q != Some(*q) {
-            dynamics::crba(&self.model, &mut self.ws, q);
-            self.mass_q = Some(*q);
-        }
     }
 
     /// Classic RK4 over `h` on `(q, q̇)` with the friction torque held; the first stage's
@@ -419,8 +406,7 @@ impl<const N: usize> Plant<N> {
         if !self.options.friction {
             return None;
         }
-        let q = self.state.q;
-        self.compute_mass_matrix(&q);
+        // `M(q)` at this substep's start: the first stage's `torque_free_at` just filled it.
         let update = implicit_friction_update(&self.model, &self.ws.mass_matrix, predicted, h);
         if !update.converged {
             self.faults.friction_solver_unconverged += 1;
