@@ -452,6 +452,8 @@ fn sigint_flushes_a_complete_csv_and_prints_the_report() {
         csv.rows.len() as u64,
         report["rows_written"].as_u64().unwrap()
     );
+    // A row for every tick up to the interrupted one, the last included.
+    assert_eq!(report["rows_written"], report["ticks"], "{report}");
     assert!(csv.rows.len() > 500, "{} rows", csv.rows.len());
     assert_eq!(report["rows_dropped"], 0);
     iso.assert_clean();

@@ -61,6 +61,9 @@ fn a_plant_stopped_for_half_a_second_brakes_at_once() {
     assert_eq!(p.status.code(), Some(1), "{}", stderr(&p));
     let r = iso.report();
     assert!(u(&r["overrun_ticks"]) >= 400, "{r}");
+    // A row for each tick slept through too, in order (the loop writes a tick's row while
+    // the next state is out, and the ticks slept through come back to back).
+    assert_eq!(r["rows_written"], r["ticks"], "{r}");
     assert!(u(&r["faults_entered"]) >= 1, "{r}");
     assert!(r["failures"].to_string().contains("braked"), "{r}");
     // Every tick slept through was braked (no motion, no torque), not integrated with the
@@ -77,6 +80,7 @@ fn a_plant_stopped_for_half_a_second_brakes_at_once() {
     let braked = |row: &[f64]| row[missed] == 1.0 && row[faulted] == 1.0;
     let (mut run, mut longest_braked_run) = (0, 0);
     for (before, row) in csv.rows.iter().zip(&csv.rows[1..]) {
+        assert!(row[t] > before[t], "rows out of order at t = {}", row[t]);
         run = if braked(row) { run + 1 } else { 0 };
         longest_braked_run = longest_braked_run.max(run);
         if braked(row) && braked(before) {

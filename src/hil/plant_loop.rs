@@ -116,6 +116,11 @@ struct PlantLoop<'a, const N: usize> {
     /// Whether the plant prepares each step while it waits for the torque: unless the
     /// controller is placed on its core, where the two take turns and nothing overlaps.
     prepare_ahead: bool,
+    /// With `prepare_ahead`, tick k's record (taken before its step, its reference sample
+    /// still to come) waits until state k+1 is out: the recording is then done while the
+    /// controller computes, not between a torque and the next state. Every way out of the
+    /// ticks writes it ([`PlantLoop::write_pending_record`]).
+    pending_record: Option<TickRecord<N>>,
 }
 
 /// Runs the plant side of a HIL scenario; returns the report (also written to `out_dir`).
@@ -222,6 +227,7 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
             wake_lateness_us: f64::NAN,
             step_us: f64::NAN,
             prepare_ahead: !hil.shares_a_core(),
+            pending_record: None,
         })
     }
 
@@ -316,7 +322,10 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
                 self.counters.stop(StopReason::Signal);
             }
             let last = k == self.clock.steps || self.counters.stop_reason.is_some();
-            self.tick(k, last)?;
+            if let Err(e) = self.tick(k, last) {
+                self.write_pending_record();
+                return Err(e);
+            }
             self.status_line(k);
             if last {
                 break;
@@ -390,6 +399,7 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
         self.counters.invalid_torques += invalid;
         let published = self.publish(k, flags)?;
         let prepare_ns = self.prepare_step(last);
+        self.write_pending_record();
         let wait = if self.lockstep {
             self.wait_lockstep(k, flags)?
         } else {
@@ -513,9 +523,10 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
     }
 
     /// Tick k's update: actuate `command` (sanitised, or none while braked), record the tick
-    /// with its (round trip, controller compute) µs, then, unless it is the run's last
-    /// (`step` None), step the plant over the period, timed with the `step` ns its
-    /// preparation took.
+    /// with its (round trip, controller compute) µs (held until state k+1 is out when the
+    /// plant prepares ahead and a step follows), then, unless it is the run's last (`step`
+    /// None), step the plant over the period, timed with the `step` ns its preparation
+    /// took.
     fn apply(
         &mut self,
         k: u64,
@@ -525,7 +536,14 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
         step: Option<u64>,
     ) {
         let applied = self.actuate(command);
-        self.record_tick(k, &applied, missed, answer_us);
+        let record = self.tick_record(k, &applied, missed, answer_us);
+        // One held from before goes first (the ticks a stall slept through come back to back).
+        self.write_pending_record();
+        if self.prepare_ahead && step.is_some() {
+            self.pending_record = Some(record);
+        } else {
+            self.write_record(record);
+        }
         if let Some(prepare_ns) = step {
             let before = monotonic_ns();
             self.advance();
@@ -545,37 +563,50 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
         }
     }
 
-    /// Records tick k: the state at t_k and the torque `applied` over the period.
-    fn record_tick(
+    /// Tick k's record: the state at t_k and the torque `applied` over the period, without
+    /// its reference sample, which [`PlantLoop::write_record`] adds.
+    fn tick_record(
         &mut self,
         k: u64,
         applied: &JointVector<N>,
         missed: bool,
         (round_trip_us, controller_compute_us): (f64, f64),
-    ) {
+    ) -> TickRecord<N> {
         let faulted = self.misses.faulted();
         if faulted {
             self.counters.faulted_ticks += 1;
         }
-        let t = self.clock.time(k);
         let state = self.setup.plant.state();
-        let row = Row {
-            t,
-            q: state.q,
-            qd: state.qd,
-            tau: *applied,
-            desired: self.setup.reference.as_ref().map(|r| r.sample(t)),
-        };
-        self.summary.add(&row);
-        self.recorder.record(TickRecord {
-            row,
+        TickRecord {
+            row: Row {
+                t: self.clock.time(k),
+                q: state.q,
+                qd: state.qd,
+                tau: *applied,
+                desired: None,
+            },
             round_trip_us,
             missed,
             faulted,
             wake_lateness_us: self.wake_lateness_us,
             controller_compute_us,
             plant_step_us: self.step_us,
-        });
+        }
+    }
+
+    /// Adds the reference at the record's time, then hands it to the summary and the recorder.
+    fn write_record(&mut self, mut record: TickRecord<N>) {
+        let t = record.row.t;
+        record.row.desired = self.setup.reference.as_ref().map(|r| r.sample(t));
+        self.summary.add(&record.row);
+        self.recorder.record(record);
+    }
+
+    /// Writes the record that waits for the next state to go out, if one does.
+    fn write_pending_record(&mut self) {
+        if let Some(record) = self.pending_record.take() {
+            self.write_record(record);
+        }
     }
 
     /// One period: braked while faulted, else with the actuated torque held.
@@ -610,6 +641,7 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
     /// Flushes the recording and writes the report (a full disk must not hide it: the report
     /// is still printed, and the run fails).
     fn finish(mut self) -> HilReport {
+        self.write_pending_record();
         let dir = self.folder.path().to_path_buf();
         // The latency files are written while the recorder thread drains and syncs
         // trajectory.csv (4 to 13 ms here), not after it.

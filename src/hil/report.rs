@@ -326,6 +326,11 @@ impl HilReport {
                 self.rows_dropped,
                 self.rows_written + self.rows_dropped
             ));
+        } else if self.rows_written != c.ticks {
+            failures.push(format!(
+                "the recording is incomplete: {} rows for {} ticks",
+                self.rows_written, c.ticks
+            ));
         }
         if let Some(e) = &self.output_error {
             failures.push(format!("report files failed: {e}"));
@@ -542,6 +547,20 @@ mod tests {
             ["the recording is incomplete: 3 of 10 rows dropped (the recorder fell behind the loop)"]
         );
         assert!(report.text().contains("verdict: FAIL"), "{}", report.text());
+    }
+
+    #[test]
+    fn a_recording_without_a_row_for_every_tick_fails_the_run() {
+        for rows in [9, 11] {
+            let report = report_with(recording(rows, 0));
+            assert_eq!(report.verdict, Verdict::Fail);
+            assert_eq!(
+                report.failures,
+                [format!(
+                    "the recording is incomplete: {rows} rows for 10 ticks"
+                )]
+            );
+        }
     }
 
     #[test]
