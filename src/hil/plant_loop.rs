@@ -564,7 +564,8 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
     }
 
     /// Tick k's record: the state at t_k and the torque `applied` over the period, without
-    /// its reference sample, which [`PlantLoop::write_record`] adds.
+    /// its reference sample, which [`PlantLoop::write_record`] adds. Counts the tick as
+    /// braked if the plant is faulted.
     fn tick_record(
         &mut self,
         k: u64,
