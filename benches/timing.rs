@@ -1,7 +1,7 @@
 //! Timing benchmarks on the machine's two cores (a harness, not criterion: it needs two
 //! processes and absolute clocks). Nothing here asserts a time.
 //!
-//! `cargo bench --bench timing` (about 7 min; `-- --quick` for about 2 min; `--transport-only`
+//! `cargo bench --bench timing` (about 8 min; `-- --quick` for about 2 min; `--transport-only`
 //! for the transport tables alone, `--transports iox2-events,pipe` for some of their rows) writes
 //! `target/bench-report/timing.md` with the tables, .hgrm files and PNG plots:
 //! - transport: state/torque round trip between two processes, flat out and paced at 1 kHz,
@@ -12,7 +12,9 @@
 //! - end to end: 60 s realtime `armhil run` idle and with a CPU hog on core 1;
 //! - the live view's cost: realtime runs without `--live`, with a reading and with a stalled
 //!   Foxglove client;
-//! - lockstep throughput.
+//! - lockstep throughput: each setting and `armhil sim` (the ceiling) take turns in 3 rounds
+//!   (2 with `--quick`, `--lockstep-rounds R`; `--lockstep-only` for this table alone), each
+//!   setting's ratio to the ceiling taken within its round.
 //!
 //! Internal: the same binary re-runs itself as the echo side (`--role pong ...`).
 
@@ -810,12 +812,23 @@ fn sim_real_time_factor(out: &Path, seconds: f64) -> f64 {
     summary["real_time_factor"].as_f64().unwrap()
 }
 
-/// (loop real-time factor, whole-command real-time factor incl. start-up and report files,
-/// recorder drops).
-fn lockstep_throughput(out: &Path, seconds: f64, extra: &[&str]) -> (f64, f64, u64) {
+/// One lockstep run's numbers, read from its report.json.
+struct LockstepRun {
+    /// The plant loop's real-time factor.
+    looped: f64,
+    /// The whole command's, start-up, handshake and report files included.
+    whole: f64,
+    /// The plant step's compute time per tick, p50, µs: tells a fast hour of the host from a
+    /// slow one.
+    step_p50_us: f64,
+    /// Recorder drops.
+    dropped: u64,
+}
+
+fn lockstep_throughput(out: &Path, seconds: f64, extra: &[&str]) -> LockstepRun {
     let dir = out.join(format!("lockstep{}", extra.join("").replace('-', "")));
-    // This report's own folder from an earlier row of the same name (a run never overwrites
-    // one).
+    // This report's own folder from an earlier row or round of the same name (a run never
+    // overwrites one).
     let _ = std::fs::remove_dir_all(&dir);
     // Each row starts with the disk caught up: the rows before it leave 100 MB and more of
     // recordings not yet written back (this kernel writes back after 600 s), and in ext4's
@@ -847,11 +860,115 @@ fn lockstep_throughput(out: &Path, seconds: f64, extra: &[&str]) -> (f64, f64, u
     let whole = seconds / started.elapsed().as_secs_f64();
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap();
-    (
-        report["real_time_factor"].as_f64().unwrap(),
+    let step_p50_us = report["latency"]
+        .as_array()
+        .and_then(|rows| rows.iter().find(|r| r["name"] == "plant_step_compute"))
+        .and_then(|r| r["p50_us"].as_f64())
+        .unwrap_or(f64::NAN);
+    LockstepRun {
+        looped: report["real_time_factor"].as_f64().unwrap(),
         whole,
-        report["rows_dropped"].as_u64().unwrap_or(u64::MAX),
-    )
+        step_p50_us,
+        dropped: report["rows_dropped"].as_u64().unwrap_or(u64::MAX),
+    }
+}
+
+/// The median of `values` (not empty), and its least and greatest.
+fn median_range(values: &[f64]) -> (f64, f64, f64) {
+    let mut sorted = values.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let n = sorted.len();
+    let median = if n % 2 == 1 {
+        sorted[n / 2]
+    } else {
+        0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
+    };
+    (median, sorted[0], sorted[n - 1])
+}
+
+/// `median (least-greatest)` of `values`, to one decimal, or two where all are below 10
+/// (the ratios, a step's µs).
+fn median_cell(values: &[f64]) -> String {
+    let (median, least, greatest) = median_range(values);
+    let digits = if greatest < 10.0 { 2 } else { 1 };
+    if values.len() == 1 {
+        format!("{median:.digits$}")
+    } else {
+        format!("{median:.digits$} ({least:.digits$}-{greatest:.digits$})")
+    }
+}
+
+/// The lockstep table: every setting and the ceiling (`armhil sim`) take turns `rounds`
+/// times, so that a host whose speed drifts from one minute to the next slows every row
+/// alike; each row's ratio to the ceiling is taken within its round.
+fn lockstep_section(out: &Path, seconds: f64, rounds: usize) -> String {
+    let settings: [(&str, Vec<&str>); 4] = [
+        (
+            "events, RT settings (default: both on core 0, taking turns)",
+            vec![],
+        ),
+        (
+            "events, RT settings, cross-core (--controller-cpu 1)",
+            vec!["--controller-cpu", "1"],
+        ),
+        ("events, --no-rt", vec!["--no-rt"]),
+        ("busy-poll, pinned 0/1", vec!["--busy-poll"]),
+    ];
+    let mut runs: Vec<Vec<LockstepRun>> = settings.iter().map(|_| Vec::new()).collect();
+    let mut ceiling = Vec::new();
+    for round in 1..=rounds {
+        eprintln!("lockstep: {seconds} s of the paper's scenario, round {round}/{rounds}");
+        for ((_, extra), row) in settings.iter().zip(runs.iter_mut()) {
+            row.push(lockstep_throughput(out, seconds, extra));
+        }
+        ceiling.push(sim_real_time_factor(out, seconds));
+    }
+    let mut md = format!(
+        "### Lockstep ({seconds} s of the paper's scenario)\n\n\
+         The settings and the ceiling took turns in {rounds} rounds; each cell is the median of \
+         the rounds (least-greatest), a row's ratio to the ceiling taken within each round.\n\n\
+         | settings | loop, x real time | ÷ ceiling of the round | whole command, x real time (start-up, handshake, report files) | plant step p50 µs | recorder drops (most in a round) |\n\
+         |---|---:|---:|---:|---:|---:|\n"
+    );
+    for ((label, _), row) in settings.iter().zip(&runs) {
+        let of = |f: fn(&LockstepRun) -> f64| row.iter().map(f).collect::<Vec<_>>();
+        let ratios: Vec<f64> = row
+            .iter()
+            .zip(&ceiling)
+            .map(|(run, sim)| run.looped / sim)
+            .collect();
+        md += &format!(
+            "| {label} | {} | {} | {} | {} | {} |\n",
+            median_cell(&of(|r| r.looped)),
+            median_cell(&ratios),
+            median_cell(&of(|r| r.whole)),
+            median_cell(&of(|r| r.step_p50_us)),
+            row.iter().map(|r| r.dropped).max().unwrap_or(0)
+        );
+    }
+    md += &format!(
+        "| ceiling: `armhil sim` of the same scenario (plant stepped in-process, no wire) | {} | 1 | | | |\n\n",
+        median_cell(&ceiling)
+    );
+    // Each round as measured: the loop's real-time factor and, in brackets, its step's p50.
+    md += "Each round, loop x real time (plant step p50 µs):\n\n| round | ";
+    md += &settings
+        .iter()
+        .map(|(label, _)| *label)
+        .collect::<Vec<_>>()
+        .join(" | ");
+    md += " | ceiling |\n|---|";
+    md += &"---:|".repeat(settings.len() + 1);
+    md += "\n";
+    for (round, sim) in ceiling.iter().enumerate() {
+        md += &format!("| {} |", round + 1);
+        for row in &runs {
+            let run = &row[round];
+            md += &format!(" {:.1} ({:.2}) |", run.looped, run.step_p50_us);
+        }
+        md += &format!(" {sim:.1} |\n");
+    }
+    md + "\n"
 }
 
 /// The criterion results of the dynamics and plant benches (run before this one by
@@ -919,11 +1036,14 @@ files, PNG plots). The realtime settings (SCHED_FIFO, PM-QoS) need root.
 Usage: cargo build --release && cargo bench --bench timing [-- OPTIONS]
 
 Options:
-  --quick                 shorter runs (about 2 min instead of 7)
+  --quick                 shorter runs (about 2 min instead of 8)
   --transport-only        the round-trip tables alone
   --transports TAG,...    some transport rows only (the floors always run): iox2-events,
                           iox2-stock, iox2-busy, udp, unix
   --rounds R              the transport rows take turns R times (default 5, 3 with --quick)
+  --lockstep-only         the lockstep table alone
+  --lockstep-rounds R     the lockstep rows and their ceiling take turns R times (default 3,
+                          2 with --quick)
   --out DIR               where the report goes (default target/bench-report)
   -h, --help              this text
 ";
@@ -957,13 +1077,19 @@ fn main() {
     } else {
         (20000, 5000, 10000, 60.0)
     };
-    // `--rounds R`: the transport rows take turns R times (5; 3 with --quick).
-    let rounds: usize = value("--rounds").map_or(if quick { 3 } else { 5 }, |r| {
-        r.parse().ok().filter(|&r| r > 0).unwrap_or_else(|| {
-            eprintln!("--rounds takes a whole number above 0, not {r:?}");
-            std::process::exit(2)
+    let count = |flag: &str, default: usize| -> usize {
+        value(flag).map_or(default, |r| {
+            r.parse().ok().filter(|&r| r > 0).unwrap_or_else(|| {
+                eprintln!("{flag} takes a whole number above 0, not {r:?}");
+                std::process::exit(2)
+            })
         })
-    });
+    };
+    // `--rounds R`: the transport rows take turns R times (5; 3 with --quick).
+    let rounds = count("--rounds", if quick { 3 } else { 5 });
+    // `--lockstep-rounds R`: the lockstep rows and their ceiling, R times (3; 2 with --quick).
+    let lockstep_rounds = count("--lockstep-rounds", if quick { 2 } else { 3 });
+    let lockstep_seconds = if quick { 5.0 } else { 20.0 };
     let mut md = format!(
         "# armhil timing report\n\nMachine: {} vCPU, {}; `cargo bench --bench timing{}`; ping on core 0. \
          All rows of a table were measured in the same run; the transport rows took turns in {} rounds, \
@@ -979,6 +1105,14 @@ fn main() {
         cpu_dma_latency_zero: true,
         ..Default::default()
     });
+
+    if args.iter().any(|a| a == "--lockstep-only") {
+        md += &lockstep_section(&out, lockstep_seconds, lockstep_rounds);
+        std::fs::write(out.join("timing.md"), &md).unwrap();
+        println!("{md}");
+        domain::remove_domain(DOMAIN);
+        return;
+    }
 
     // Transport (`--transports TAG,TAG` for some rows only; the floors are always run).
     let chosen: Vec<Transport> = match value("--transports") {
@@ -1163,30 +1297,7 @@ fn main() {
     md += &live_section(&out, e2e_s.min(30.0));
     checkpoint(&out, &md);
 
-    // Lockstep.
-    let seconds = if quick { 5.0 } else { 20.0 };
-    md += &format!(
-        "### Lockstep ({seconds} s of the paper's scenario)\n\n| settings | loop | whole command (start-up, handshake, report files) | recorder drops |\n|---|---:|---:|---:|\n"
-    );
-    for (label, extra) in [
-        (
-            "events, RT settings (default: both on core 0, taking turns)",
-            vec![],
-        ),
-        (
-            "events, RT settings, cross-core (--controller-cpu 1)",
-            vec!["--controller-cpu", "1"],
-        ),
-        ("events, --no-rt", vec!["--no-rt"]),
-        ("busy-poll, pinned 0/1", vec!["--busy-poll"]),
-    ] {
-        let (looped, whole, dropped) = lockstep_throughput(&out, seconds, &extra);
-        md += &format!("| {label} | {looped:.1}x real time | {whole:.1}x | {dropped} |\n");
-    }
-    md += &format!(
-        "| ceiling: `armhil sim` of the same scenario (plant stepped in-process, no wire) | {:.1}x real time | | |\n\n",
-        sim_real_time_factor(&out, seconds)
-    );
+    md += &lockstep_section(&out, lockstep_seconds, lockstep_rounds);
     md += &criterion_section();
     std::fs::write(out.join("timing.md"), &md).unwrap();
     println!("{md}");
