@@ -32,6 +32,8 @@ mod domain;
 
 #[path = "common/help.rs"]
 mod help;
+#[path = "common/order.rs"]
+mod order;
 use armhil::timing::{self, monotonic_ns, LatencyHistogram, RtOptions, TickWait};
 use armhil::transport::{futex, ControllerEndpoint, PlantEndpoint, Wakeup};
 use armhil::wire::{plant_flags, StateSample, TorqueSample};
@@ -873,23 +875,10 @@ fn lockstep_throughput(out: &Path, seconds: f64, extra: &[&str]) -> LockstepRun 
     }
 }
 
-/// The median of `values` (not empty), and its least and greatest.
-fn median_range(values: &[f64]) -> (f64, f64, f64) {
-    let mut sorted = values.to_vec();
-    sorted.sort_by(f64::total_cmp);
-    let n = sorted.len();
-    let median = if n % 2 == 1 {
-        sorted[n / 2]
-    } else {
-        0.5 * (sorted[n / 2 - 1] + sorted[n / 2])
-    };
-    (median, sorted[0], sorted[n - 1])
-}
-
 /// `median (least-greatest)` of `values`, to one decimal, or two where all are below 10
 /// (the ratios, a step's µs).
 fn median_cell(values: &[f64]) -> String {
-    let (median, least, greatest) = median_range(values);
+    let (median, least, greatest) = order::median_range(values);
     let digits = if greatest < 10.0 { 2 } else { 1 };
     if values.len() == 1 {
         format!("{median:.digits$}")

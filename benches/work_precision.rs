@@ -29,6 +29,8 @@ mod trajectory_csv;
 
 #[path = "common/help.rs"]
 mod help;
+#[path = "common/order.rs"]
+mod order;
 use armhil::plant::Integrator;
 use armhil::plot::{plot_work_precision, WorkPrecisionSeries};
 use armhil::scenario::Scenario;
@@ -158,12 +160,6 @@ fn error_against(reference: &Samples, run: &Samples) -> f64 {
     worst
 }
 
-/// `(min, median)`.
-fn min_and_median(mut values: Vec<f64>) -> (f64, f64) {
-    values.sort_by(f64::total_cmp);
-    (values[0], values[values.len() / 2])
-}
-
 /// A setting being measured: what it is, its error, and one timed run of it (seconds for
 /// the 2 s scenario).
 struct Setting {
@@ -189,7 +185,7 @@ fn measure(mut settings: Vec<Setting>, rounds: usize, duration_s: f64) -> Vec<Po
         .into_iter()
         .zip(times)
         .map(|(s, times)| {
-            let (fastest, median) = min_and_median(times);
+            let (median, fastest, _) = order::median_range(&times);
             Point {
                 family: s.family,
                 setting: s.setting,

@@ -30,6 +30,8 @@ mod help;
 #[allow(dead_code, unused_imports)]
 // the bridge's items this bench does not use, and its unit tests
 mod link;
+#[path = "../../benches/common/order.rs"]
+mod order;
 
 use std::net::UdpSocket;
 use std::path::{Path, PathBuf};
@@ -442,9 +444,8 @@ fn median(runs: &[Value]) -> Value {
                 .collect(),
         ),
         Value::Number(_) => {
-            let mut xs: Vec<f64> = runs.iter().filter_map(Value::as_f64).collect();
-            xs.sort_by(f64::total_cmp);
-            json!(xs[xs.len() / 2])
+            let xs: Vec<f64> = runs.iter().filter_map(Value::as_f64).collect();
+            json!(order::median_range(&xs).0)
         }
         other => other.clone(),
     }
