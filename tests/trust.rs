@@ -653,24 +653,51 @@ fn a_plant_with_a_run_token_ignores_controllers_without_it() {
     let _ = std::fs::remove_dir_all(dir);
 }
 
+/// Waits for both runs (at most `LIMIT` each), looking every millisecond whether both run
+/// folders hold their `RUNNING` marker at once; returns their outputs and whether they did.
+fn finish_both_watching_markers(
+    (mut a, mut b): (Child, Child),
+    (out_a, out_b): (&Path, &Path),
+) -> ([std::process::Output; 2], bool) {
+    let started = Instant::now();
+    let mut seen_together = false;
+    while (a.try_wait().unwrap().is_none() || b.try_wait().unwrap().is_none())
+        && started.elapsed() < LIMIT
+    {
+        seen_together |= out_a.join("RUNNING").exists() && out_b.join("RUNNING").exists();
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    ([finish(a, LIMIT), finish(b, LIMIT)], seen_together)
+}
+
 #[test]
 fn two_runs_started_at_once_on_one_prefix_never_cross_pair() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    for attempt in 0..3 {
-        let iso = Isolation::new(&format!("race{attempt}"));
+    // An attempt where both pass raced nothing: on a loaded machine one run can start only
+    // after the other has ended (a 2 s lockstep run takes well under a second), and then both
+    // passing is right. Such an attempt must show that, and does not count.
+    let (mut raced, mut attempts) = (0, 0);
+    while raced < 3 && attempts < 10 {
+        attempts += 1;
+        let iso = Isolation::new(&format!("race{attempts}"));
         let start = |out: &Path| iso.run_at(out, &["--mode", "lockstep"]);
         let (out_a, out_b) = (iso.out.join("a"), iso.out.join("b"));
-        let (a, b) = (start(&out_a), start(&out_b));
-        let results = [(finish(a, LIMIT), out_a), (finish(b, LIMIT), out_b)];
+        let (outputs, seen_together) =
+            finish_both_watching_markers((start(&out_a), start(&out_b)), (&out_a, &out_b));
+        let results = [(&outputs[0], &out_a), (&outputs[1], &out_b)];
         let passed: Vec<&PathBuf> = results
             .iter()
             .filter(|(o, _)| o.status.code() == Some(0))
-            .map(|(_, dir)| dir)
+            .map(|(_, dir)| *dir)
             .collect();
-        assert!(
-            passed.len() <= 1,
-            "attempt {attempt}: both passed on one prefix"
-        );
+        if passed.len() == 2 {
+            assert!(
+                !seen_together,
+                "attempt {attempts}: both passed on one prefix while both were running"
+            );
+        } else {
+            raced += 1;
+        }
         for dir in passed {
             let r: Value =
                 serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap())
@@ -681,10 +708,14 @@ fn two_runs_started_at_once_on_one_prefix_never_cross_pair() {
         for (o, _) in &results {
             assert!(
                 matches!(o.status.code(), Some(0 | 2 | 3)),
-                "attempt {attempt}: {}",
+                "attempt {attempts}: {}",
                 stderr(o)
             );
         }
         iso.assert_clean();
     }
+    assert!(
+        raced >= 1,
+        "no attempt of {attempts} started the two runs together"
+    );
 }
