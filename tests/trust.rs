@@ -653,18 +653,24 @@ fn a_plant_with_a_run_token_ignores_controllers_without_it() {
     let _ = std::fs::remove_dir_all(dir);
 }
 
-/// Waits for both runs (at most `LIMIT` each), looking every millisecond whether both run
-/// folders hold their `RUNNING` marker at once; returns their outputs and whether they did.
-fn finish_both_watching_markers(
+/// Waits for both runs (at most `LIMIT` each), looking every millisecond whether both plants
+/// held the prefix at once; returns their outputs and whether they did. The witness is each
+/// folder's `trajectory.csv.partial`: a plant's recorder creates it only once the plant's
+/// endpoint is open, and the folder's completion renames it before the endpoint closes. (The
+/// `RUNNING` marker would not do: a plant writes it before it opens the endpoint, so a run
+/// that starts late shows its marker beside the other's and may still have the prefix to
+/// itself once the other has left.)
+fn finish_both_watching_plants(
     (mut a, mut b): (Child, Child),
     (out_a, out_b): (&Path, &Path),
 ) -> ([std::process::Output; 2], bool) {
+    let holding = |out: &Path| out.join("trajectory.csv.partial").exists();
     let started = Instant::now();
     let mut seen_together = false;
     while (a.try_wait().unwrap().is_none() || b.try_wait().unwrap().is_none())
         && started.elapsed() < LIMIT
     {
-        seen_together |= out_a.join("RUNNING").exists() && out_b.join("RUNNING").exists();
+        seen_together |= holding(out_a) && holding(out_b);
         std::thread::sleep(Duration::from_millis(1));
     }
     ([finish(a, LIMIT), finish(b, LIMIT)], seen_together)
@@ -675,7 +681,8 @@ fn two_runs_started_at_once_on_one_prefix_never_cross_pair() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     // An attempt where both pass raced nothing: on a loaded machine one run can start only
     // after the other has ended (a 2 s lockstep run takes well under a second), and then both
-    // passing is right. Such an attempt must show that, and does not count.
+    // passing is right. Such an attempt must show that the two plants never held the prefix at
+    // the same time, and does not count.
     let (mut raced, mut attempts) = (0, 0);
     while raced < 3 && attempts < 10 {
         attempts += 1;
@@ -683,7 +690,7 @@ fn two_runs_started_at_once_on_one_prefix_never_cross_pair() {
         let start = |out: &Path| iso.run_at(out, &["--mode", "lockstep"]);
         let (out_a, out_b) = (iso.out.join("a"), iso.out.join("b"));
         let (outputs, seen_together) =
-            finish_both_watching_markers((start(&out_a), start(&out_b)), (&out_a, &out_b));
+            finish_both_watching_plants((start(&out_a), start(&out_b)), (&out_a, &out_b));
         let results = [(&outputs[0], &out_a), (&outputs[1], &out_b)];
         let passed: Vec<&PathBuf> = results
             .iter()
@@ -693,7 +700,7 @@ fn two_runs_started_at_once_on_one_prefix_never_cross_pair() {
         if passed.len() == 2 {
             assert!(
                 !seen_together,
-                "attempt {attempts}: both passed on one prefix while both were running"
+                "attempt {attempts}: both passed on one prefix while both plants held it"
             );
         } else {
             raced += 1;
