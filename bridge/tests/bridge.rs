@@ -440,19 +440,26 @@ fn thread_policies(pid: u32) -> Vec<(String, u32, u32)> {
         .collect()
 }
 
-/// A bridge's presence thread (the node-list scans) runs under SCHED_OTHER, and, when the
-/// bridge could take real-time scheduling (its stderr has no warning), its outgoing pump
-/// (`states-out` or `torques-out`) under SCHED_FIFO 61 and every other thread (Zenoh's, the
-/// main thread) under SCHED_FIFO 60.
+/// A bridge's housekeeping threads, its presence thread (the node-list scans) and the
+/// process's futex alarm thread (armhil::transport's long waits), run under SCHED_OTHER, and,
+/// when the bridge could take real-time scheduling (its stderr has no warning), its outgoing
+/// pump (`states-out` or `torques-out`) under SCHED_FIFO 61 and every other thread (Zenoh's,
+/// the main thread) under SCHED_FIFO 60.
 fn assert_housekeeping_below_the_samples(threads: &[(String, u32, u32)], stderr: &str) {
-    let presence: Vec<_> = threads.iter().filter(|t| t.0 == "presence").collect();
-    assert_eq!(presence.len(), 1, "one presence thread: {threads:?}");
-    assert_eq!(presence[0].1, libc::SCHED_OTHER as u32, "{threads:?}");
+    const HOUSEKEEPING: [&str; 2] = ["presence", "armhil-alarm"];
+    for name in HOUSEKEEPING {
+        let found: Vec<_> = threads.iter().filter(|t| t.0 == name).collect();
+        assert_eq!(found.len(), 1, "one {name} thread: {threads:?}");
+        assert_eq!(found[0].1, libc::SCHED_OTHER as u32, "{threads:?}");
+    }
     if !stderr.contains("cannot set SCHED_FIFO") {
         let is_pump = |name: &str| name == "states-out" || name == "torques-out";
         let pumps = threads.iter().filter(|t| is_pump(&t.0)).count();
         assert_eq!(pumps, 1, "one outgoing pump: {threads:?}");
-        for thread in threads.iter().filter(|t| t.0 != "presence") {
+        for thread in threads
+            .iter()
+            .filter(|t| !HOUSEKEEPING.contains(&t.0.as_str()))
+        {
             let priority = if is_pump(&thread.0) { 61 } else { 60 };
             let fifo = (libc::SCHED_FIFO as u32, priority);
             assert_eq!((thread.1, thread.2), fifo, "{thread:?} of {threads:?}");

@@ -10,7 +10,9 @@
 //! A notifier swaps in `SIGNALED` and calls `FUTEX_WAKE` only when it replaced `SLEEPING`: a
 //! notification costs one atomic swap, plus one syscall when the listener sleeps. The listener
 //! takes a pending `SIGNALED` without a syscall, else announces `SLEEPING` and waits in
-//! `FUTEX_WAIT` with a relative timeout (hrtimer on CLOCK_MONOTONIC, µs resolution). One
+//! `FUTEX_WAIT` with a relative timeout (hrtimer on CLOCK_MONOTONIC, µs resolution), or,
+//! for a timeout of [`alarm::COARSE_MIN`] or longer, without one: the process's alarm thread
+//! ends such a wait ([`super::alarm`]). One
 //! listener owns a word (iceoryx2 gives each listener its own storage); any number of
 //! notifiers share it. The event ids themselves travel in iceoryx2's counting bit set beside
 //! the word, as with every iceoryx2 trigger.
@@ -33,6 +35,8 @@ use iceoryx2_cal::event::{
     ListenerCreateError, ListenerWaitError, NotifierNotifyError, NotifierOpenError,
 };
 use iceoryx2_cal::named_concept::{NamedConceptPathHintRemoveError, NamedConceptRemoveError};
+
+use super::alarm;
 
 const EMPTY: u32 = 0;
 const SIGNALED: u32 = 1;
@@ -145,11 +149,14 @@ impl FutexWait {
             word.store(EMPTY, Ordering::Release);
             return;
         }
-        let timespec = timeout.map(|t| libc::timespec {
+        // A long wait (a liveness limit) is ended by the alarm thread, without a kernel timer.
+        let alarm = timeout.and_then(|t| alarm::Registration::new(word, t));
+        let timespec = timeout.filter(|_| alarm.is_none()).map(|t| libc::timespec {
             tv_sec: t.as_secs() as libc::time_t,
             tv_nsec: t.subsec_nanos() as libc::c_long,
         });
         futex(word, libc::FUTEX_WAIT, SLEEPING, timespec.as_ref());
+        drop(alarm);
         // Woken, timed out or interrupted: take whatever is there.
         word.store(EMPTY, Ordering::Release);
     }
@@ -175,6 +182,7 @@ impl WaiterInterface<RelocatableCountingBitSet, FutexWord, Storage> for FutexWai
         _config: &Configuration,
         mgmt: &mut MaybeUninit<FutexWord>,
     ) -> Result<Self, ListenerCreateError> {
+        alarm::start();
         let word = mgmt.write(FutexWord {
             word: AtomicU32::new(EMPTY),
         });

@@ -6,6 +6,7 @@
 //! With `busy_poll` a side spins on its subscriber instead (for a dedicated core; never under
 //! SCHED_FIFO, which the kernel throttles).
 
+mod alarm;
 mod block_pool;
 mod domain;
 mod futex_event;
