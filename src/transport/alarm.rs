@@ -45,6 +45,10 @@ const DORMANT_AFTER: u32 = 100;
 /// Waits that can be registered at once (threads of one process in a long wait).
 const SLOTS: usize = 64;
 
+/// The alarm thread's stack: it sleeps, scans the table and makes syscalls. A small one, since
+/// a real-time process locks every page it maps (std's default is 2 MiB).
+const STACK_BYTES: usize = 64 * 1024;
+
 /// A slot's `word` while its waiter fills in the deadline.
 const CLAIMING: usize = 1;
 
@@ -73,11 +77,16 @@ static DORMANT: AtomicU32 = AtomicU32::new(0);
 
 /// Starts the alarm thread if it is not running yet (the first futex listener of a process
 /// does, when its endpoint opens: never on the 1 kHz path, which must not allocate).
+/// Returns once the thread runs (or could not be started), whichever thread starts it.
 pub fn start() {
     if STATE
         .compare_exchange(NOT_STARTED, STARTING, Ordering::AcqRel, Ordering::Acquire)
         .is_err()
     {
+        // Another thread is starting it: a spawn takes microseconds.
+        while STATE.load(Ordering::Acquire) == STARTING {
+            std::thread::sleep(Duration::from_millis(1));
+        }
         return;
     }
     static AT_FORK: Once = Once::new();
@@ -87,6 +96,7 @@ pub fn start() {
     });
     let spawned = std::thread::Builder::new()
         .name("armhil-alarm".into())
+        .stack_size(STACK_BYTES)
         .spawn(run);
     let state = if spawned.is_ok() { RUNNING } else { FAILED };
     STATE.store(state, Ordering::Release);
