@@ -134,8 +134,9 @@ impl Registration {
         let deadline = monotonic_ns().saturating_add(timeout.as_nanos() as u64);
         slot.deadline_ns.store(deadline, Ordering::Relaxed);
         // SeqCst with the dormant thread's store and scan below: one of the two sees the other.
+        // A load first: the read-modify-write only when the thread is dormant (rarely).
         slot.word.store(word.as_ptr() as usize, Ordering::SeqCst);
-        if DORMANT.swap(0, Ordering::SeqCst) == 1 {
+        if DORMANT.load(Ordering::SeqCst) == 1 && DORMANT.swap(0, Ordering::SeqCst) == 1 {
             futex(
                 &DORMANT,
                 libc::FUTEX_WAKE | libc::FUTEX_PRIVATE_FLAG,
