@@ -89,7 +89,8 @@ int armhil_connect(const char *domain, const char *prefix, armhil_client **out);
  *   ARMHIL_TIMEOUT       nothing new: the plant has not started yet, or it is alive. Wait on.
  *   ARMHIL_E_PLANT_GONE  a plant published on this prefix and its process is gone: exit.
  * (The liveness check runs after 100 ms of silence, not every period. A timeout of 150 ms or
- * more may end up to 10 ms late: the library's alarm thread ends such waits.) */
+ * more is ended by the library's alarm thread instead of a kernel timer: at its deadline, or
+ * 10 ms later if the wake came before the wait was asleep.) */
 int armhil_wait_state(armhil_client *client, uint64_t timeout_us, armhil_state *out);
 /* Answer state `seq` with tau[joints] (`joints` of the last state returned). Realtime
  * plants wait 500 us by default. */

@@ -9,8 +9,11 @@
 //! them long before it.
 //!
 //! So a wait of [`COARSE_MIN`] or longer registers its futex word and its deadline here and
-//! sleeps without a timeout. Every [`PERIOD`] the alarm thread wakes the words whose deadline
-//! has passed: such a wait ends up to one period (plus the thread's wake-up) late. Shorter
+//! sleeps without a timeout. The alarm thread scans the table, wakes the words whose deadline
+//! has passed, and sleeps until the earliest deadline it saw, or for [`SCAN_MAX`] at most:
+//! a wait registered after a scan ends at least `COARSE_MIN` after it, later than the next
+//! scan, so every wait is ended at its deadline (plus the thread's own wake-up). While waits
+//! come and go at 1 kHz the thread wakes about 10 times a second, not once per wait. Shorter
 //! waits (the plant's realtime deadline, at most the longest period a scenario can set,
 //! 100 ms) keep their kernel timeout and its precision.
 //!
@@ -19,9 +22,9 @@
 //!   gets at worst an `EFAULT` or a spurious wake-up of a shared futex, which futex users
 //!   tolerate.
 //! - A wake that comes before the waiter is asleep is lost, but its slot is still registered
-//!   and overdue, so the next period wakes it again.
-//! - With no registered wait for [`DORMANT_AFTER`] periods the thread sleeps on a futex of
-//!   its own until a wait registers: an idle process is not woken 100 times a second.
+//!   and overdue, so the thread wakes it again [`RETRY`] later.
+//! - With no registered wait for [`DORMANT_AFTER`] the thread sleeps on a futex of its own
+//!   until a wait registers: an idle process is not woken at all.
 //! - Registering and leaving take no lock and allocate nothing (a fixed table of [`SLOTS`]);
 //!   with every slot taken, or without the thread, a wait keeps its kernel timeout.
 
@@ -32,15 +35,21 @@ use std::time::Duration;
 use super::futex_event::futex;
 use crate::timing::monotonic_ns;
 
-/// Waits at least this long are ended by the alarm thread (up to [`PERIOD`] late); it is
-/// above the longest deadline a scenario can set (its longest period, 100 ms).
+/// Waits at least this long are ended by the alarm thread; it is above the longest deadline a
+/// scenario can set (its longest period, 100 ms).
 pub const COARSE_MIN: Duration = Duration::from_millis(150);
 
-/// How often the alarm thread looks for overdue waits.
-pub const PERIOD: Duration = Duration::from_millis(10);
+/// The longest the alarm thread sleeps between two scans. Below [`COARSE_MIN`] by more than
+/// a registration takes, so that a wait registered just after a scan is still in the future
+/// at the next one.
+const SCAN_MAX: Duration = Duration::from_millis(100);
 
-/// Periods without a registered wait before the thread goes dormant (1 s).
-const DORMANT_AFTER: u32 = 100;
+/// How soon the thread wakes an overdue wait again (its wake may have come before the waiter
+/// was asleep).
+const RETRY: Duration = Duration::from_millis(10);
+
+/// How long without a registered wait before the thread goes dormant.
+const DORMANT_AFTER: Duration = Duration::from_secs(1);
 
 /// Waits that can be registered at once (threads of one process in a long wait).
 const SLOTS: usize = 64;
@@ -155,25 +164,62 @@ impl Drop for Registration {
     }
 }
 
-/// Wakes the overdue waits; returns whether any wait is registered.
-fn wake_overdue(now_ns: u64) -> bool {
-    let mut any = false;
+/// What one scan of the table found.
+struct Scan {
+    /// Some wait is registered (or being registered).
+    any: bool,
+    /// Some overdue wait was woken.
+    woke: bool,
+    /// The earliest deadline still ahead, ns.
+    next_deadline_ns: u64,
+}
+
+impl Scan {
+    /// How long the thread may sleep after this scan at `now_ns`: until the earliest deadline
+    /// ahead, at most [`SCAN_MAX`]; [`RETRY`] after a wake (it may have been lost).
+    fn sleep(&self, now_ns: u64) -> Duration {
+        if self.woke {
+            return RETRY;
+        }
+        let until_next = Duration::from_nanos(self.next_deadline_ns.saturating_sub(now_ns));
+        until_next.min(SCAN_MAX)
+    }
+}
+
+/// Wakes the overdue waits and finds the next deadline.
+fn scan(now_ns: u64) -> Scan {
+    SCANS.fetch_add(1, Ordering::Relaxed);
+    let mut found = Scan {
+        any: false,
+        woke: false,
+        next_deadline_ns: u64::MAX,
+    };
     for slot in &TABLE {
         let word = slot.word.load(Ordering::SeqCst);
         if word == 0 {
             continue;
         }
-        any = true;
-        if word != CLAIMING && slot.deadline_ns.load(Ordering::Relaxed) <= now_ns {
-            // SAFETY: FUTEX_WAKE takes an address only: the kernel looks it up and fails with
-            // EFAULT if nothing is mapped there; no memory is read or written through it.
-            unsafe {
-                libc::syscall(libc::SYS_futex, word as *const u32, libc::FUTEX_WAKE, 1);
-            }
+        found.any = true;
+        if word == CLAIMING {
+            continue; // its deadline is COARSE_MIN away: after the next scan
+        }
+        let deadline = slot.deadline_ns.load(Ordering::Relaxed);
+        if deadline > now_ns {
+            found.next_deadline_ns = found.next_deadline_ns.min(deadline);
+            continue;
+        }
+        found.woke = true;
+        // SAFETY: FUTEX_WAKE takes an address only: the kernel looks it up and fails with
+        // EFAULT if nothing is mapped there; no memory is read or written through it.
+        unsafe {
+            libc::syscall(libc::SYS_futex, word as *const u32, libc::FUTEX_WAKE, 1);
         }
     }
-    any
+    found
 }
+
+/// Scans of the table since the process started (for the tests).
+static SCANS: AtomicU64 = AtomicU64::new(0);
 
 /// The alarm thread: a liveness timer, so it runs without real-time settings whatever its
 /// creator had (threads inherit them).
@@ -181,33 +227,40 @@ fn run() {
     let normal = libc::sched_param { sched_priority: 0 };
     // SAFETY: pid 0 is the calling thread; the parameters are valid for SCHED_OTHER.
     unsafe { libc::sched_setscheduler(0, libc::SCHED_OTHER, &normal) };
-    let mut idle = 0u32;
+    let mut idle_since_ns: Option<u64> = None;
     loop {
-        std::thread::sleep(PERIOD);
-        if wake_overdue(monotonic_ns()) {
-            idle = 0;
-            continue;
+        let now = monotonic_ns();
+        let found = scan(now);
+        if found.any {
+            idle_since_ns = None;
+        } else {
+            let since = *idle_since_ns.get_or_insert(now);
+            if now - since >= DORMANT_AFTER.as_nanos() as u64 {
+                idle_since_ns = None;
+                sleep_until_a_wait_registers();
+                continue;
+            }
         }
-        idle += 1;
-        if idle < DORMANT_AFTER {
-            continue;
-        }
-        idle = 0;
-        DORMANT.store(1, Ordering::SeqCst);
-        // A wait registered before the store above is seen here; one registered after it
-        // sees DORMANT and wakes the thread.
-        if wake_overdue(monotonic_ns()) {
-            DORMANT.store(0, Ordering::SeqCst);
-            continue;
-        }
-        while DORMANT.load(Ordering::SeqCst) == 1 {
-            futex(
-                &DORMANT,
-                libc::FUTEX_WAIT | libc::FUTEX_PRIVATE_FLAG,
-                1,
-                None,
-            );
-        }
+        std::thread::sleep(found.sleep(now));
+    }
+}
+
+/// Sleeps on [`DORMANT`] until a registration wakes the thread.
+fn sleep_until_a_wait_registers() {
+    DORMANT.store(1, Ordering::SeqCst);
+    // A wait registered before the store above is seen here; one registered after it sees
+    // DORMANT and wakes the thread.
+    if scan(monotonic_ns()).any {
+        DORMANT.store(0, Ordering::SeqCst);
+        return;
+    }
+    while DORMANT.load(Ordering::SeqCst) == 1 {
+        futex(
+            &DORMANT,
+            libc::FUTEX_WAIT | libc::FUTEX_PRIVATE_FLAG,
+            1,
+            None,
+        );
     }
 }
 
@@ -238,8 +291,8 @@ mod tests {
         let word = AtomicU32::new(0);
         let took = sleep_registered(&word, COARSE_MIN);
         assert!(took >= COARSE_MIN, "{took:?}");
-        // Up to one period late, plus scheduling on a loaded machine; a lost alarm leaves the
-        // wait to the 10 s safety net.
+        // At the deadline (RETRY later if the wake came early), plus scheduling on a loaded
+        // machine; a lost alarm leaves the wait to the 10 s safety net.
         assert!(took < COARSE_MIN + Duration::from_secs(5), "{took:?}");
         assert!(TABLE
             .iter()
@@ -252,10 +305,27 @@ mod tests {
         // Dormant or not, the wait registers and is ended: the registration wakes a dormant
         // thread. Let it go dormant first (1 s without waits in this test's process is not
         // guaranteed, other tests may wait meanwhile: either way the wait must end).
-        std::thread::sleep(PERIOD * (DORMANT_AFTER + 10));
+        std::thread::sleep(DORMANT_AFTER + SCAN_MAX * 2);
         let word = AtomicU32::new(0);
         let took = sleep_registered(&word, COARSE_MIN);
         assert!(took < COARSE_MIN + Duration::from_secs(5), "{took:?}");
+    }
+
+    #[test]
+    fn a_waiting_process_is_scanned_about_ten_times_a_second() {
+        start();
+        // A wait that stays registered for a second, its deadline 10 s away: the thread sleeps
+        // SCAN_MAX at a time (a fixed 10 ms period scanned 100 times meanwhile). Other tests'
+        // waits add a few scans (a wake is retried after RETRY); a loaded machine only delays
+        // scans.
+        let word = AtomicU32::new(0);
+        let registration = Registration::new(&word, Duration::from_secs(10)).expect("a slot");
+        let before = SCANS.load(Ordering::Relaxed);
+        std::thread::sleep(Duration::from_secs(1));
+        let scans = SCANS.load(Ordering::Relaxed) - before;
+        drop(registration);
+        assert!(scans >= 1, "the thread did not scan in 1 s");
+        assert!(scans <= 40, "{scans} scans in 1 s");
     }
 
     #[test]
