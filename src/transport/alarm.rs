@@ -188,6 +188,7 @@ impl Scan {
 
 /// Wakes the overdue waits and finds the next deadline.
 fn scan(now_ns: u64) -> Scan {
+    #[cfg(test)]
     SCANS.fetch_add(1, Ordering::Relaxed);
     let mut found = Scan {
         any: false,
@@ -218,7 +219,8 @@ fn scan(now_ns: u64) -> Scan {
     found
 }
 
-/// Scans of the table since the process started (for the tests).
+/// Scans of the table since the process started (the tests count them).
+#[cfg(test)]
 static SCANS: AtomicU64 = AtomicU64::new(0);
 
 /// The alarm thread: a liveness timer, so it runs without real-time settings whatever its
