@@ -13,9 +13,9 @@
 //! has passed, and sleeps until the earliest deadline it saw, or for [`SCAN_MAX`] at most:
 //! a wait registered after a scan ends at least `COARSE_MIN` after it, later than the next
 //! scan, so every wait is ended at its deadline (plus the thread's own wake-up). While waits
-//! come and go at 1 kHz the thread wakes about 10 times a second, not once per wait. Shorter
-//! waits (the plant's realtime deadline, at most the longest period a scenario can set,
-//! 100 ms) keep their kernel timeout and its precision.
+//! come and go at 1 kHz the thread wakes about 10 times a second (a fixed 10 ms scan woke it
+//! 100 times). Shorter waits (the plant's realtime deadline, at most the longest period a
+//! scenario can set, 100 ms) keep their kernel timeout and its precision.
 //!
 //! - The alarm thread only calls `FUTEX_WAKE` on a registered address; it never reads or
 //!   writes the word. A waiter that has just left (its word unmapped, or the address reused)
