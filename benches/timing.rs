@@ -35,7 +35,7 @@ mod help;
 #[path = "common/order.rs"]
 mod order;
 use armhil::timing::{self, monotonic_ns, LatencyHistogram, RtOptions, TickWait};
-use armhil::transport::{futex, ControllerEndpoint, PlantEndpoint, Wakeup};
+use armhil::transport::{futex, ControllerEndpoint, PlantEndpoint, Waiting, Wakeup};
 use armhil::wire::{plant_flags, StateSample, TorqueSample};
 
 /// The socket and pipe rows move the wire's own sizes (296 and 168 bytes).
@@ -112,6 +112,15 @@ impl Transport {
     fn spins(self) -> bool {
         matches!(self, Transport::Iceoryx2BusyPoll | Transport::ShmSpin)
     }
+
+    /// How an iceoryx2 side of this row waits.
+    fn waiting(self) -> Waiting {
+        if self.spins() {
+            Waiting::Spin
+        } else {
+            Waiting::Sleep
+        }
+    }
 }
 
 fn pin(cpu: usize) {
@@ -146,8 +155,8 @@ trait Side {
     fn pong(&mut self) -> bool;
 }
 
-struct Iox2Ping(PlantEndpoint, bool);
-struct Iox2Pong(ControllerEndpoint, bool, Option<u64>);
+struct Iox2Ping(PlantEndpoint, Waiting);
+struct Iox2Pong(ControllerEndpoint, Waiting, Option<u64>);
 
 impl Side for Iox2Ping {
     fn ping(&mut self, seq: u64) {
@@ -397,7 +406,7 @@ fn pong_main(transport: Transport, dir: &Path, cpu: usize) {
             let wakeup = transport.iceoryx2().unwrap();
             Box::new(Iox2Pong(
                 ControllerEndpoint::open_with(DOMAIN, &prefix, 0, Some(6), wakeup).unwrap(),
-                transport.spins(),
+                transport.waiting(),
                 None,
             ))
         }
@@ -460,7 +469,7 @@ fn transport_row(
             let prefix = dir.file_name().unwrap().to_string_lossy().replace('.', "_");
             let ping = PlantEndpoint::open(DOMAIN, &prefix, 0, 6).unwrap();
             let child = spawn_pong(transport, &dir, pong_cpu);
-            let mut side = Iox2Ping(ping, transport.spins());
+            let mut side = Iox2Ping(ping, transport.waiting());
             // Wait until the subscriber is there: answers come back.
             std::thread::sleep(Duration::from_millis(300));
             side.ping(0);
@@ -891,14 +900,18 @@ fn median_cell(values: &[f64]) -> String {
 /// times, so that a host whose speed drifts from one minute to the next slows every row
 /// alike; each row's ratio to the ceiling is taken within its round.
 fn lockstep_section(out: &Path, seconds: f64, rounds: usize) -> String {
-    let settings: [(&str, Vec<&str>); 4] = [
+    let settings: [(&str, Vec<&str>); 5] = [
         (
             "events, RT settings (default: both on core 0, taking turns)",
             vec![],
         ),
         (
-            "events, RT settings, cross-core (--controller-cpu 1)",
+            "events, RT settings, cores 0/1, each side spins up to 50 µs for its answer (--controller-cpu 1)",
             vec!["--controller-cpu", "1"],
+        ),
+        (
+            "events, RT settings, cores 0/1, sleeping at once (--controller-cpu 1 --lockstep-spin-us 0)",
+            vec!["--controller-cpu", "1", "--lockstep-spin-us", "0"],
         ),
         ("events, --no-rt", vec!["--no-rt"]),
         ("busy-poll, pinned 0/1", vec!["--busy-poll"]),

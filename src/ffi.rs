@@ -12,7 +12,7 @@ use crate::config;
 use crate::control::{Formulation, MathematicalModel};
 use crate::dynamics::JointVector;
 use crate::timing::monotonic_ns;
-use crate::transport::{ControllerEndpoint, PeerState, TransportSetupError};
+use crate::transport::{ControllerEndpoint, PeerState, TransportSetupError, Waiting};
 use crate::wire::{self, StateSample, TorqueSample, ABI_VERSION};
 
 pub const ARMHIL_OK: c_int = 0;
@@ -207,10 +207,11 @@ pub unsafe extern "C" fn armhil_wait_state(
         }
         // SAFETY: valid per the contract.
         let client = unsafe { &mut *client };
-        let wait =
-            client
-                .endpoint
-                .wait_state(client.last_seq, monotonic_ns() + timeout_us * 1000, false);
+        let wait = client.endpoint.wait_state(
+            client.last_seq,
+            monotonic_ns() + timeout_us * 1000,
+            Waiting::Sleep,
+        );
         match wait.sample {
             Some((s, _)) => match s.check("this library", None) {
                 Err(mismatch) => fail(ARMHIL_E_INCOMPATIBLE, mismatch.to_string()),

@@ -39,6 +39,10 @@ pub struct HilArgs {
     /// Spin instead of blocking on events (dedicated cores only).
     #[arg(long)]
     pub busy_poll: bool,
+    /// Override [hil] lockstep_spin_us: in lockstep on two cores, how long each side spins
+    /// for its answer before it sleeps on the event, µs (0: it sleeps at once).
+    #[arg(long, value_name = "US")]
+    pub lockstep_spin_us: Option<u64>,
     /// Apply no real-time settings (no pinning, SCHED_FIFO, mlockall or PM-QoS).
     #[arg(long)]
     pub no_rt: bool,
@@ -134,6 +138,9 @@ impl HilArgs {
         if self.busy_poll {
             h.busy_poll = true;
         }
+        if let Some(us) = self.lockstep_spin_us {
+            h.lockstep_spin_us = us;
+        }
         if self.no_rt {
             *h = h.clone().without_rt();
         }
@@ -162,6 +169,11 @@ impl HilArgs {
                 "hil.required_compliance_percent",
                 "--require",
                 self.require.is_some(),
+            ),
+            (
+                "hil.lockstep_spin_us",
+                "--lockstep-spin-us",
+                self.lockstep_spin_us.is_some(),
             ),
         ];
         overridden
@@ -222,6 +234,10 @@ impl HilArgs {
         push("--duration", self.duration.map(|d| d.to_string()));
         push("--deadline-us", self.deadline_us.map(|d| d.to_string()));
         push("--require", self.require.map(|d| d.to_string()));
+        push(
+            "--lockstep-spin-us",
+            self.lockstep_spin_us.map(|d| d.to_string()),
+        );
         push("--plant-cpu", self.plant_cpu.map(|d| d.to_string()));
         push(
             "--controller-cpu",

@@ -31,6 +31,16 @@ fn a_lockstep_pair_that_prepares_its_steps_is_the_offline_run() {
     iso.assert_clean();
 }
 
+/// On two cores (`--controller-cpu 1`) each side spins up to `[hil] lockstep_spin_us` for
+/// its answer before it sleeps (and the plant prepares its steps): still the offline run.
+#[test]
+fn a_lockstep_pair_on_two_cores_that_spins_for_its_answers_is_the_offline_run() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let iso = Isolation::new("spin");
+    run_placed_lockstep_pair(&iso, "futex", &["--controller-cpu", "1"]);
+    iso.assert_clean();
+}
+
 /// A controller that wakes and is woken through iceoryx2's stock ipc events (as a raw
 /// iceoryx2 peer is) drives the plant exactly as an armhil one does.
 #[test]
@@ -521,6 +531,16 @@ fn hil_binaries_have_help_and_refuse_bad_input() {
             .unwrap();
         assert_eq!(bad.status.code(), Some(2));
         assert!(String::from_utf8_lossy(&bad.stderr).contains("--deadline-us"));
+        let bad = Command::new(bin)
+            .args(["--lockstep-spin-us", "5000"])
+            .output()
+            .unwrap();
+        assert_eq!(bad.status.code(), Some(2));
+        let said = String::from_utf8_lossy(&bad.stderr);
+        assert!(
+            said.contains("--lockstep-spin-us") && said.contains("5000"),
+            "{said}"
+        );
     }
     // The plant's own options and its exit codes are in its help.
     let help = Command::new(env!("CARGO_BIN_EXE_armhil-plant"))

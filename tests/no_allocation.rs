@@ -14,7 +14,7 @@ use armhil::dynamics::{self, euler_lagrange, JointVector, Workspace};
 use armhil::plant::{EndStops, Plant, PlantOptions, SensorOptions};
 use armhil::rng::Rng;
 use armhil::timing::monotonic_ns;
-use armhil::transport::{self, ControllerEndpoint, PlantEndpoint};
+use armhil::transport::{self, ControllerEndpoint, PlantEndpoint, Waiting};
 use armhil::wire::{plant_flags, StateSample, TorqueSample};
 
 struct CountingAllocator;
@@ -159,7 +159,7 @@ fn steady_state_allocations(mut step: impl FnMut(u64)) -> usize {
 /// The plant takes torque `seq` before `deadline_ns` (asserted) and drops any queued after
 /// it, as its tick does.
 fn plant_takes_torque(plant: &PlantEndpoint, seq: u64, deadline_ns: u64) {
-    let answer = plant.wait_torque(seq, deadline_ns, false);
+    let answer = plant.wait_torque(seq, deadline_ns, Waiting::Sleep);
     assert_eq!(answer.sample.map(|(t, _)| t.seq), Some(seq));
     plant.discard_queued_torques(seq + 1);
 }
@@ -177,7 +177,7 @@ fn a_round_trip_over_the_wire_does_not_allocate() {
         let state = StateSample::new(seq, seq as f64 * 1e-3, &q, &[0.0; 6], plant_flags::RUNNING);
         let deadline = plant.publish_state(state).unwrap() + 1_000_000_000;
         let (got, _) = controller
-            .wait_state(Some(seq - 1), deadline, false)
+            .wait_state(Some(seq - 1), deadline, Waiting::Sleep)
             .sample
             .expect("the state arrives");
         controller
@@ -219,7 +219,7 @@ fn a_relay_publishes_into_the_local_domain_without_allocating() {
         (0, 0),
         "2000 relayed samples on one thread, then 1000 on another, allocated that often"
     );
-    let got = plant.wait_torque(3050, monotonic_ns() + 1_000_000_000, false);
+    let got = plant.wait_torque(3050, monotonic_ns() + 1_000_000_000, Waiting::Sleep);
     assert_eq!(
         got.sample.map(|(t, _)| t.seq),
         Some(3050),

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use iceoryx2::prelude::*;
 
 use armhil::timing::monotonic_ns;
-use armhil::transport::{domain_config, ControllerEndpoint, PlantEndpoint};
+use armhil::transport::{domain_config, ControllerEndpoint, PlantEndpoint, Waiting};
 use armhil::wire::{plant_flags, ServiceNames, StateSample, TorqueSample};
 
 /// Whether the service `name` of `pattern` exists, whole or half created, in `domain`.
@@ -33,7 +33,7 @@ fn any_service(domain: &str, prefix: &str) -> bool {
 fn answer_one_state(controller: &ControllerEndpoint) {
     let deadline = monotonic_ns() + 5_000_000_000;
     let (got, _) = controller
-        .wait_state(None, deadline, false)
+        .wait_state(None, deadline, Waiting::Sleep)
         .sample
         .expect("the controller gets a state of the plant's");
     controller
@@ -47,7 +47,7 @@ fn send_states_until_answered(plant: &PlantEndpoint) {
     for seq in 1..=500 {
         let state = StateSample::new(seq, 0.0, &[0.1; 6], &[0.0; 6], plant_flags::RUNNING);
         let published = plant.publish_state(state).unwrap();
-        let answer = plant.wait_torque(seq, published + 10_000_000, false);
+        let answer = plant.wait_torque(seq, published + 10_000_000, Waiting::Sleep);
         if answer.sample.is_some_and(|(t, _)| t.seq == seq) {
             return;
         }

@@ -616,7 +616,11 @@ fn a_peer_of_another_wire_version_is_refused_across_the_bridge() {
     .unwrap();
     let mut answered = 0;
     loop {
-        let wait = endpoint.wait_state(None, armhil::timing::monotonic_ns() + 5_000_000_000, false);
+        let wait = endpoint.wait_state(
+            None,
+            armhil::timing::monotonic_ns() + 5_000_000_000,
+            armhil::transport::Waiting::Sleep,
+        );
         let Some((state, _)) = wait.sample else {
             break;
         };

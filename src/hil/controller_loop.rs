@@ -107,7 +107,7 @@ pub fn run_controller<const N: usize, C: Controller<N>>(
         let wait = endpoint.wait_state(
             last_seq,
             monotonic_ns() + timeout_ms * 1_000_000,
-            hil.busy_poll,
+            hil.waiting(),
         );
         let Some((state, _)) = wait.sample else {
             if let Some(plant) = endpoint.mismatched_plant_joints() {

@@ -290,7 +290,7 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
             let deadline = published + HANDSHAKE_EVERY_NS;
             let wait = self
                 .endpoint
-                .wait_torque(wire::HANDSHAKE_SEQ, deadline, hil.busy_poll);
+                .wait_torque(wire::HANDSHAKE_SEQ, deadline, hil.waiting());
             if wait.sample.is_some() {
                 return Ok(());
             }
@@ -405,7 +405,7 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
         } else {
             let deadline = published + self.clock.deadline_ns;
             self.endpoint
-                .wait_torque(k, deadline, self.options.hil.busy_poll)
+                .wait_torque(k, deadline, self.options.hil.waiting())
         };
         self.counters.stale_torques += wait.stale;
         self.counters.invalid_torques += wait.invalid;
@@ -482,7 +482,7 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
             let w = self.endpoint.wait_torque(
                 k,
                 monotonic_ns() + LOCKSTEP_CHECK_NS,
-                self.options.hil.busy_poll,
+                self.options.hil.waiting(),
             );
             total.stale += w.stale;
             total.invalid += w.invalid;

@@ -2,6 +2,8 @@
 
 use serde::Deserialize;
 
+use crate::transport::Waiting;
+
 /// Realtime: the plant owns a 1 kHz clock and a deadline. Lockstep: the plant waits for every
 /// torque, as fast as the pair can go (bit-identical to `armhil sim`).
 #[derive(
@@ -47,11 +49,18 @@ pub struct HilConfig {
     pub plant_cpu: Option<usize>,
     pub controller_cpu: Option<usize>,
     /// Lockstep on events: the controller runs on the plant's CPU. The two take turns
-    /// anyway (no deadline, no overlap), and waking a process on the same core costs far
-    /// less than a cross-core wake-up (98x against 26x real time on this machine kind).
-    /// Ignored with busy-polling (two spinning processes need two cores) and when
-    /// `--controller-cpu` is given.
+    /// anyway (no deadline, no overlap), and a same-core wake-up costs less than a
+    /// cross-core one; the other core is left to the recorder, whose trajectory.csv and
+    /// run.mcap cost about as much per tick as the loop (benches/README.md, "Lockstep
+    /// across two cores, spinning for the answer"). Ignored with busy-polling (two spinning
+    /// processes need two cores) and when `--controller-cpu` is given.
     pub lockstep_same_core: bool,
+    /// Lockstep on two cores (`--controller-cpu`): a side spins on its subscriber this long
+    /// before it sleeps on the event, µs (0: it sleeps at once). The answer to a lockstep
+    /// sample usually comes within a few µs (the peer's step or update), so neither side
+    /// pays a cross-core wake-up; a peer slower than this costs the spin and then the
+    /// wake-up. Not used on one core, nor unpinned (`--no-rt`), nor in realtime mode.
+    pub lockstep_spin_us: u64,
     /// SCHED_FIFO priorities (none: SCHED_OTHER).
     pub plant_priority: Option<i32>,
     pub controller_priority: Option<i32>,
@@ -81,6 +90,24 @@ impl HilConfig {
     /// nothing the plant does while it waits overlaps the controller's work).
     pub fn shares_a_core(&self) -> bool {
         self.plant_cpu.is_some() && self.plant_cpu == self.effective_controller_cpu()
+    }
+
+    /// How each side waits for the other's sample: spinning with busy-polling; in lockstep
+    /// on two distinct pinned cores, spinning for `lockstep_spin_us` first; else sleeping at
+    /// once (realtime, one core, unpinned).
+    pub fn waiting(&self) -> Waiting {
+        let two_cores = self.plant_cpu.is_some()
+            && self.effective_controller_cpu().is_some()
+            && !self.shares_a_core();
+        if self.busy_poll {
+            Waiting::Spin
+        } else if self.mode == HilMode::Lockstep && two_cores && self.lockstep_spin_us > 0 {
+            Waiting::SpinThenSleep {
+                window_ns: self.lockstep_spin_us * 1000,
+            }
+        } else {
+            Waiting::Sleep
+        }
     }
 
     /// The same without real-time settings: no pinning, no SCHED_FIFO, no mlockall, no
@@ -113,6 +140,7 @@ impl Default for HilConfig {
             plant_cpu: Some(0),
             controller_cpu: Some(1),
             lockstep_same_core: true,
+            lockstep_spin_us: 50,
             plant_priority: Some(80),
             controller_priority: Some(70),
             lock_memory: true,
@@ -129,28 +157,60 @@ mod tests {
     use super::*;
 
     #[test]
-    fn lockstep_on_events_shares_the_plants_core_unless_told_otherwise() {
+    fn lockstep_shares_the_plants_core_and_spins_only_on_two() {
         let realtime = HilConfig::default();
         assert_eq!(realtime.effective_controller_cpu(), Some(1));
+        assert_eq!(realtime.waiting(), Waiting::Sleep);
         let lockstep = HilConfig {
             mode: HilMode::Lockstep,
             ..HilConfig::default()
         };
         assert_eq!(lockstep.effective_controller_cpu(), Some(0));
-        let spinning = HilConfig {
-            busy_poll: true,
-            ..lockstep.clone()
-        };
-        assert_eq!(spinning.effective_controller_cpu(), Some(1));
-        let placed = HilConfig {
+        assert!(lockstep.shares_a_core());
+        assert_eq!(
+            lockstep.waiting(),
+            Waiting::Sleep,
+            "a spin would keep the peer off the core"
+        );
+        // `--controller-cpu 1`: the user's placement wins, and each side spins for its answer.
+        let two_cores = HilConfig {
             lockstep_same_core: false,
             ..lockstep.clone()
         };
-        assert_eq!(placed.effective_controller_cpu(), Some(1));
-        assert!(lockstep.shares_a_core());
-        assert!(!realtime.shares_a_core() && !spinning.shares_a_core() && !placed.shares_a_core());
-        let unpinned = lockstep.without_rt();
+        assert_eq!(two_cores.effective_controller_cpu(), Some(1));
+        assert!(!two_cores.shares_a_core());
+        assert_eq!(
+            two_cores.waiting(),
+            Waiting::SpinThenSleep { window_ns: 50_000 }
+        );
+        let no_spin = HilConfig {
+            lockstep_spin_us: 0,
+            ..two_cores.clone()
+        };
+        assert_eq!(no_spin.waiting(), Waiting::Sleep);
+        let placed_on_one = HilConfig {
+            controller_cpu: Some(0),
+            ..two_cores.clone()
+        };
+        assert!(placed_on_one.shares_a_core());
+        assert_eq!(placed_on_one.waiting(), Waiting::Sleep);
+        for mode in [HilMode::Realtime, HilMode::Lockstep] {
+            let spinning = HilConfig {
+                mode,
+                busy_poll: true,
+                ..HilConfig::default()
+            };
+            assert_eq!(spinning.effective_controller_cpu(), Some(1));
+            assert!(!spinning.shares_a_core());
+            assert_eq!(spinning.waiting(), Waiting::Spin);
+        }
+        let unpinned = two_cores.without_rt();
         assert_eq!(unpinned.effective_controller_cpu(), None);
         assert!(!unpinned.shares_a_core());
+        assert_eq!(
+            unpinned.waiting(),
+            Waiting::Sleep,
+            "unpinned, both may share a core"
+        );
     }
 }

@@ -16,7 +16,7 @@ pub use build::{build, build_for, load, LoopSettings, PlantSide, SimSetup};
 pub use hil_settings::{HilConfig, HilMode, MissPolicy};
 pub use schema::{
     ControllerConfig, FrictionOverrides, InitialState, Mismatch, PlantModelOverrides, Scenario,
-    TrajectoryConfig, MAX_DELAY_SAMPLES,
+    TrajectoryConfig, MAX_DELAY_SAMPLES, MAX_LOCKSTEP_SPIN_US,
 };
 
 /// The default scenario (configs/scenarios/ctc_friction.toml, the paper's Fig. 10), built in.

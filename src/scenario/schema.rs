@@ -346,6 +346,9 @@ impl TryFrom<RawController> for ControllerConfig {
 /// Longest supported command delay, periods.
 pub const MAX_DELAY_SAMPLES: u32 = 100;
 
+/// Longest lockstep spin window (`[hil] lockstep_spin_us`), µs.
+pub const MAX_LOCKSTEP_SPIN_US: u64 = 1000;
+
 impl Scenario {
     /// Loads and validates a scenario; `robot` is resolved relative to the file.
     pub fn load(path: &Path) -> Result<Scenario, ConfigError> {

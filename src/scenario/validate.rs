@@ -1,6 +1,6 @@
 //! The range checks of a scenario, run at load and again after command-line overrides.
 
-use super::{ControllerConfig, Scenario, MAX_DELAY_SAMPLES};
+use super::{ControllerConfig, Scenario, MAX_DELAY_SAMPLES, MAX_LOCKSTEP_SPIN_US};
 use crate::config::{validate, FieldError};
 
 impl Scenario {
@@ -82,6 +82,13 @@ impl Scenario {
             }
         }
         validate::non_negative("hil.status_interval_s", h.status_interval_s)?;
+        if h.lockstep_spin_us > MAX_LOCKSTEP_SPIN_US {
+            return Err(FieldError::new(
+                "hil.lockstep_spin_us",
+                h.lockstep_spin_us,
+                format!("must be at most {MAX_LOCKSTEP_SPIN_US} µs (a spin that long only wastes a core on a slow peer)"),
+            ));
+        }
         if delay > MAX_DELAY_SAMPLES {
             return Err(FieldError::new(
                 "controller.delay_samples",

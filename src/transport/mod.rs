@@ -1,10 +1,11 @@
 //! iceoryx2 setup for both sides, the wait strategies and peer liveness.
 //!
-//! Neither side busy-polls by default: after publishing, a side notifies the peer's event
-//! service, and the peer sleeps until woken or until its deadline (µs resolution): on a futex
-//! (armhil's peers) or on the stock listener's socket (raw iceoryx2 peers; see [`wakeup`]).
-//! With `busy_poll` a side spins on its subscriber instead (for a dedicated core; never under
-//! SCHED_FIFO, which the kernel throttles).
+//! After publishing, a side notifies the peer's event service, and the peer waits as its
+//! [`Waiting`] says: it sleeps until woken or until its deadline (µs resolution), on a futex
+//! (armhil's peers) or on the stock listener's socket (raw iceoryx2 peers; see [`wakeup`]);
+//! or it first spins on its subscriber for a short window (lockstep across two cores, where
+//! the answer comes within microseconds); or, busy-polling, it spins until the deadline (for
+//! a dedicated core).
 
 mod alarm;
 mod block_pool;
@@ -284,15 +285,30 @@ fn listener_fd(listener: &Listener<IpcPooled>) -> i32 {
     unsafe { listener.file_descriptor().native_handle() }
 }
 
-/// Waits on `bell` (or spins) until `done()` or the absolute time `deadline_ns`; returns
-/// whether `done()` held and whether a peer-dead event arrived.
+/// How a side waits for its peer's next sample.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Waiting {
+    /// Sleep on the peer's event at once.
+    Sleep,
+    /// Spin on the subscriber for up to `window_ns` nanoseconds, then sleep on the event: an
+    /// answer within the window costs no wake-up (a cross-core wake-up is several µs here),
+    /// a later one costs the window's CPU time and then the wake-up. For two sides on two
+    /// cores only: on one core the spin would keep the peer off it.
+    SpinThenSleep { window_ns: u64 },
+    /// Spin until the sample or the deadline (busy-polling: a dedicated core).
+    Spin,
+}
+
+/// Waits on `bell` (or spins, as `waiting` says) until `done()` or the absolute time
+/// `deadline_ns`; returns whether `done()` held and whether a peer-dead event arrived.
 fn wait_until<F: FnMut() -> bool>(
     bell: &Bell,
     deadline_ns: u64,
-    busy_poll: bool,
+    waiting: Waiting,
     mut done: F,
 ) -> (bool, bool) {
     let mut peer_dead = false;
+    let mut spin_until = None;
     loop {
         if done() {
             return (true, peer_dead);
@@ -301,7 +317,12 @@ fn wait_until<F: FnMut() -> bool>(
         if now >= deadline_ns || crate::timing::stop_requested() {
             return (false, peer_dead);
         }
-        if busy_poll {
+        let spin_until = *spin_until.get_or_insert(match waiting {
+            Waiting::Sleep => now,
+            Waiting::SpinThenSleep { window_ns } => now.saturating_add(window_ns),
+            Waiting::Spin => u64::MAX,
+        });
+        if now < spin_until {
             std::hint::spin_loop();
             continue;
         }
@@ -645,10 +666,10 @@ impl PlantEndpoint {
     /// Waits until the torque answering `seq` arrives or until `deadline_ns`; older answers
     /// are discarded and counted.
     #[inline]
-    pub fn wait_torque(&self, seq: u64, deadline_ns: u64, busy_poll: bool) -> TorqueWait {
+    pub fn wait_torque(&self, seq: u64, deadline_ns: u64, waiting: Waiting) -> TorqueWait {
         let mut result = TorqueWait::default();
         let subscriber = &self.torque_subscriber;
-        let (_, peer_dead) = wait_until(&self.torque_bell, deadline_ns, busy_poll, || {
+        let (_, peer_dead) = wait_until(&self.torque_bell, deadline_ns, waiting, || {
             while let Ok(Some(sample)) = subscriber.receive() {
                 let t = *sample;
                 if t.seq == wire::HANDSHAKE_SEQ && seq != wire::HANDSHAKE_SEQ {
@@ -794,11 +815,11 @@ impl ControllerEndpoint {
     /// plant's handshake states are answered here (a zero torque with their seq) and never
     /// returned.
     #[inline]
-    pub fn wait_state(&self, after: Option<u64>, deadline_ns: u64, busy_poll: bool) -> StateWait {
+    pub fn wait_state(&self, after: Option<u64>, deadline_ns: u64, waiting: Waiting) -> StateWait {
         let mut result = StateWait::default();
         let mut handshake: Option<(u64, usize)> = None;
         let subscriber = &self.state_subscriber;
-        let (_, peer_dead) = wait_until(&self.state_bell, deadline_ns, busy_poll, || {
+        let (_, peer_dead) = wait_until(&self.state_bell, deadline_ns, waiting, || {
             while let Ok(Some(sample)) = subscriber.receive() {
                 let s = *sample;
                 self.plant_seen.set(true);
