@@ -308,7 +308,11 @@ fn wait_until<F: FnMut() -> bool>(
     mut done: F,
 ) -> (bool, bool) {
     let mut peer_dead = false;
-    let mut spin_until = None;
+    let spin_until = match waiting {
+        Waiting::Sleep => 0,
+        Waiting::SpinThenSleep { window_ns } => monotonic_ns().saturating_add(window_ns),
+        Waiting::Spin => u64::MAX,
+    };
     loop {
         if done() {
             return (true, peer_dead);
@@ -317,11 +321,6 @@ fn wait_until<F: FnMut() -> bool>(
         if now >= deadline_ns || crate::timing::stop_requested() {
             return (false, peer_dead);
         }
-        let spin_until = *spin_until.get_or_insert(match waiting {
-            Waiting::Sleep => now,
-            Waiting::SpinThenSleep { window_ns } => now.saturating_add(window_ns),
-            Waiting::Spin => u64::MAX,
-        });
         if now < spin_until {
             std::hint::spin_loop();
             continue;
