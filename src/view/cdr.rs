@@ -1,6 +1,7 @@
-//! ROS 2's CDR encoding (little-endian XCDR1, as ROS 2 bags carry it) of the two ROS messages
-//! a run writes: `sensor_msgs/msg/JointState` and `std_msgs/msg/String`, with their `ros2msg`
-//! schema texts (dependencies appended after a line of `=`, as rosbag2 stores them).
+//! ROS 2's CDR encoding (little-endian XCDR1, as ROS 2 bags carry it) of the ROS messages a
+//! run writes: `sensor_msgs/msg/JointState`, `std_msgs/msg/String` and armhil's own
+//! `armhil_msgs/msg/Reference` and `armhil_msgs/msg/Timing`, with their `ros2msg` schema texts
+//! (dependencies appended after a line of `=`, as rosbag2 stores them).
 
 /// `ros2msg` schema of `sensor_msgs/msg/JointState`.
 pub const JOINT_STATE_SCHEMA: &str = "\
@@ -21,6 +22,37 @@ uint32 nanosec
 
 /// `ros2msg` schema of `std_msgs/msg/String`.
 pub const STRING_SCHEMA: &str = "string data\n";
+
+/// `ros2msg` schema of `armhil_msgs/msg/Reference`: the desired trajectory at the row's t and
+/// the tracking error, per joint.
+pub const REFERENCE_SCHEMA: &str = "\
+# desired position, rad
+float64[] q_des
+# desired velocity, rad/s
+float64[] qd_des
+# desired acceleration, rad/s^2
+float64[] qdd_des
+# e = q_des - q, rad
+float64[] error
+";
+
+/// `ros2msg` schema of `armhil_msgs/msg/Timing`: one HIL period's timing (NaN: not measured
+/// this tick) and its flags.
+pub const TIMING_SCHEMA: &str = "\
+# state publish to torque receive, us (NaN on a miss)
+float64 round_trip_us
+# plant wake-up after the tick's deadline, us (NaN in lockstep)
+float64 wake_lateness_us
+# compute time the controller reported, us (NaN on a miss)
+float64 controller_compute_us
+# the plant's compute for the step that produced this state (what it prepared while it
+# awaited the torque plus the step), us
+float64 plant_step_us
+# no torque by the deadline
+bool missed
+# the plant was braked over this period
+bool faulted
+";
 
 /// A CDR message being written: the 4-byte encapsulation header (CDR, little endian), then
 /// fields aligned to their size relative to the byte after it.
@@ -65,6 +97,15 @@ impl CdrWriter {
         for s in items {
             self.string(s);
         }
+    }
+
+    pub fn f64(&mut self, v: f64) {
+        self.align(8);
+        self.bytes.extend_from_slice(&v.to_le_bytes());
+    }
+
+    pub fn bool(&mut self, v: bool) {
+        self.bytes.push(u8::from(v));
     }
 
     pub fn f64s(&mut self, values: &[f64]) {
@@ -113,6 +154,26 @@ pub fn joint_state(
     w.into_bytes()
 }
 
+/// `armhil_msgs/msg/Reference` (see [`REFERENCE_SCHEMA`]).
+pub fn reference(q_des: &[f64], qd_des: &[f64], qdd_des: &[f64], error: &[f64]) -> Vec<u8> {
+    let mut w = CdrWriter::new();
+    for values in [q_des, qd_des, qdd_des, error] {
+        w.f64s(values);
+    }
+    w.into_bytes()
+}
+
+/// `armhil_msgs/msg/Timing` (see [`TIMING_SCHEMA`]): the four durations in µs, then the flags.
+pub fn timing(durations_us: [f64; 4], missed: bool, faulted: bool) -> Vec<u8> {
+    let mut w = CdrWriter::new();
+    for v in durations_us {
+        w.f64(v);
+    }
+    w.bool(missed);
+    w.bool(faulted);
+    w.into_bytes()
+}
+
 /// `std_msgs/msg/String`.
 pub fn string_message(data: &str) -> Vec<u8> {
     let mut w = CdrWriter::new();
@@ -146,5 +207,28 @@ mod tests {
         assert_eq!(body[48..56], 2.0f64.to_le_bytes());
         assert_eq!(body[64..72], 3.0f64.to_le_bytes());
         assert_eq!(body.len(), 72);
+    }
+
+    #[test]
+    fn reference_and_timing_layouts_are_cdr() {
+        let bytes = reference(&[1.0], &[2.0], &[3.0, 4.0], &[]);
+        let body = &bytes[4..];
+        // q_des: count at 0, the double aligned to 8; qd_des: count at 16, value at 24
+        assert_eq!(body[0..4], 1u32.to_le_bytes());
+        assert_eq!(body[8..16], 1.0f64.to_le_bytes());
+        assert_eq!(body[16..20], 1u32.to_le_bytes());
+        assert_eq!(body[24..32], 2.0f64.to_le_bytes());
+        // qdd_des: two at 40 and 48; error: an empty sequence (its count only) at 56
+        assert_eq!(body[32..36], 2u32.to_le_bytes());
+        assert_eq!(body[48..56], 4.0f64.to_le_bytes());
+        assert_eq!(body[56..60], 0u32.to_le_bytes());
+        assert_eq!(body.len(), 60);
+
+        let bytes = timing([1.5, f64::NAN, 3.0, 4.0], true, false);
+        let body = &bytes[4..];
+        assert_eq!(body[0..8], 1.5f64.to_le_bytes());
+        assert!(f64::from_le_bytes(body[8..16].try_into().unwrap()).is_nan());
+        assert_eq!(body[24..32], 4.0f64.to_le_bytes());
+        assert_eq!(body[32..], [1, 0]);
     }
 }

@@ -18,22 +18,6 @@ pub mod topic {
     pub const EVENTS: &str = "/armhil/events";
 }
 
-/// JSON schema of `/armhil/reference`: the desired trajectory and the tracking error per joint.
-const REFERENCE_SCHEMA: &str = r#"{"title":"armhil.Reference","type":"object","properties":{
-"q_des":{"type":"array","items":{"type":"number"},"description":"desired position, rad"},
-"qd_des":{"type":"array","items":{"type":"number"},"description":"desired velocity, rad/s"},
-"qdd_des":{"type":"array","items":{"type":"number"},"description":"desired acceleration, rad/s^2"},
-"error":{"type":"array","items":{"type":"number"},"description":"e = q_des - q, rad"}}}"#;
-
-/// JSON schema of `/armhil/timing`: one HIL period's timing (null: not measured this tick).
-const TIMING_SCHEMA: &str = r#"{"title":"armhil.Timing","type":"object","properties":{
-"round_trip_us":{"type":["number","null"],"description":"state publish to torque receive, us (null on a miss)"},
-"wake_lateness_us":{"type":["number","null"],"description":"plant wake-up after the tick's deadline, us (null in lockstep)"},
-"controller_compute_us":{"type":["number","null"],"description":"compute time the controller reported, us (null on a miss)"},
-"plant_step_us":{"type":["number","null"],"description":"the plant's compute for the step that produced this state (what it prepared while it awaited the torque plus the step), us"},
-"missed":{"type":"boolean","description":"no torque by the deadline"},
-"faulted":{"type":"boolean","description":"the plant was braked over this period"}}}"#;
-
 /// Every channel of a run on one context.
 pub struct Channels {
     pub joint_states: Arc<RawChannel>,
@@ -65,36 +49,35 @@ impl Channels {
         with_reference: bool,
         with_timing: bool,
     ) -> Result<Self, foxglove::FoxgloveError> {
-        let json = |topic: &str, name: &str, schema: &'static str| {
+        let ros2 = |topic: &str, name: &str, schema: &'static str| {
             raw(
                 ctx,
                 topic,
-                Schema::new(name, "jsonschema", schema.as_bytes()),
-                "json",
+                Schema::new(name, "ros2msg", schema.as_bytes()),
+                "cdr",
             )
         };
         Ok(Channels {
-            joint_states: raw(
-                ctx,
+            joint_states: ros2(
                 topic::JOINT_STATES,
-                Schema::new(
-                    "sensor_msgs/msg/JointState",
-                    "ros2msg",
-                    cdr::JOINT_STATE_SCHEMA.as_bytes(),
-                ),
-                "cdr",
+                "sensor_msgs/msg/JointState",
+                cdr::JOINT_STATE_SCHEMA,
             )?,
             reference: if with_reference {
-                Some(json(
+                Some(ros2(
                     topic::REFERENCE,
-                    "armhil.Reference",
-                    REFERENCE_SCHEMA,
+                    "armhil_msgs/msg/Reference",
+                    cdr::REFERENCE_SCHEMA,
                 )?)
             } else {
                 None
             },
             timing: if with_timing {
-                Some(json(topic::TIMING, "armhil.Timing", TIMING_SCHEMA)?)
+                Some(ros2(
+                    topic::TIMING,
+                    "armhil_msgs/msg/Timing",
+                    cdr::TIMING_SCHEMA,
+                )?)
             } else {
                 None
             },
@@ -105,15 +88,10 @@ impl Channels {
                 &FrameTransforms::get_message_encoding(),
             )?,
             scene: ctx.channel_builder(topic::SCENE).build(),
-            robot_description: raw(
-                ctx,
+            robot_description: ros2(
                 topic::ROBOT_DESCRIPTION,
-                Schema::new(
-                    "std_msgs/msg/String",
-                    "ros2msg",
-                    cdr::STRING_SCHEMA.as_bytes(),
-                ),
-                "cdr",
+                "std_msgs/msg/String",
+                cdr::STRING_SCHEMA,
             )?,
             events: ctx.channel_builder(topic::EVENTS).build(),
         })

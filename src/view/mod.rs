@@ -23,7 +23,10 @@ use crate::dynamics::JointVector;
 use crate::model::RobotModel;
 use crate::record::Row;
 
-pub use cdr::{joint_state, string_message, JOINT_STATE_SCHEMA, STRING_SCHEMA};
+pub use cdr::{
+    joint_state, reference, string_message, timing, JOINT_STATE_SCHEMA, REFERENCE_SCHEMA,
+    STRING_SCHEMA, TIMING_SCHEMA,
+};
 pub use channels::topic;
 pub use live::{LiveOptions, LiveServer, DEFAULT_LIVE_ADDR};
 pub use scene::{link_frame, ArmFrames, BASE_FRAME, TOOL_FRAME};
@@ -183,8 +186,8 @@ impl<const N: usize> RunView<N> {
                 row.qd.as_slice(),
                 row.tau.as_slice(),
             ),
-            reference: row.desired.as_ref().map(|d| reference_json(d, &row.q)),
-            timing: timing.map(timing_json),
+            reference: row.desired.as_ref().map(|d| reference_message(d, &row.q)),
+            timing: timing.map(timing_message),
             tf: tf_encoded.then_some(self.tf_bytes.as_slice()),
             scene: &self.scene,
             urdf: &self.urdf,
@@ -260,46 +263,28 @@ struct TickMessages<'a> {
 }
 
 /// `/armhil/reference`: the desired trajectory at t and `e = q_des - q` (as trajectory.csv).
-/// Serialised from borrowed slices (no JSON tree per tick); fields in alphabetical order.
-fn reference_json<const N: usize>(d: &TrajectorySample<N>, q: &JointVector<N>) -> Vec<u8> {
-    #[derive(serde::Serialize)]
-    struct Reference<'a> {
-        error: &'a [f64],
-        q_des: &'a [f64],
-        qd_des: &'a [f64],
-        qdd_des: &'a [f64],
-    }
+fn reference_message<const N: usize>(d: &TrajectorySample<N>, q: &JointVector<N>) -> Vec<u8> {
     let error = d.q - q;
-    serde_json::to_vec(&Reference {
-        error: error.as_slice(),
-        q_des: d.q.as_slice(),
-        qd_des: d.qd.as_slice(),
-        qdd_des: d.qdd.as_slice(),
-    })
-    .unwrap_or_default()
+    cdr::reference(
+        d.q.as_slice(),
+        d.qd.as_slice(),
+        d.qdd.as_slice(),
+        error.as_slice(),
+    )
 }
 
-/// `/armhil/timing` (NaN becomes null); fields in alphabetical order.
-fn timing_json(x: &TickTiming) -> Vec<u8> {
-    #[derive(serde::Serialize)]
-    struct Timing {
-        controller_compute_us: Option<f64>,
-        faulted: bool,
-        missed: bool,
-        plant_step_us: Option<f64>,
-        round_trip_us: Option<f64>,
-        wake_lateness_us: Option<f64>,
-    }
-    let finite = |v: f64| v.is_finite().then_some(v);
-    serde_json::to_vec(&Timing {
-        controller_compute_us: finite(x.controller_compute_us),
-        faulted: x.faulted,
-        missed: x.missed,
-        plant_step_us: finite(x.plant_step_us),
-        round_trip_us: finite(x.round_trip_us),
-        wake_lateness_us: finite(x.wake_lateness_us),
-    })
-    .unwrap_or_default()
+/// `/armhil/timing`, in the schema's field order (NaN stays NaN: not measured).
+fn timing_message(x: &TickTiming) -> Vec<u8> {
+    cdr::timing(
+        [
+            x.round_trip_us,
+            x.wake_lateness_us,
+            x.controller_compute_us,
+            x.plant_step_us,
+        ],
+        x.missed,
+        x.faulted,
+    )
 }
 
 impl TickMessages<'_> {
@@ -331,26 +316,18 @@ mod tests {
     use super::*;
 
     #[test]
-    fn timing_messages_carry_every_field_and_null_for_not_measured() {
+    fn timing_messages_carry_every_field_in_the_schemas_order() {
         let timing = TickTiming {
             round_trip_us: 41.5,
             wake_lateness_us: f64::NAN,
             controller_compute_us: 3.25,
-            plant_step_us: f64::INFINITY,
+            plant_step_us: 7.0,
             missed: true,
             faulted: false,
         };
-        let back: serde_json::Value = serde_json::from_slice(&timing_json(&timing)).unwrap();
         assert_eq!(
-            back,
-            serde_json::json!({
-                "round_trip_us": 41.5,
-                "wake_lateness_us": null,
-                "controller_compute_us": 3.25,
-                "plant_step_us": null,
-                "missed": true,
-                "faulted": false,
-            })
+            timing_message(&timing),
+            cdr::timing([41.5, f64::NAN, 3.25, 7.0], true, false)
         );
     }
 
@@ -362,16 +339,9 @@ mod tests {
             qdd: JointVector::<2>::new(-2.0, f64::NAN),
         };
         let q = JointVector::<2>::new(0.75, -0.5);
-        let back: serde_json::Value =
-            serde_json::from_slice(&reference_json(&desired, &q)).unwrap();
         assert_eq!(
-            back,
-            serde_json::json!({
-                "q_des": [1.0, -0.5],
-                "qd_des": [0.25, 0.0],
-                "qdd_des": [-2.0, null],
-                "error": [0.25, 0.0],
-            })
+            reference_message(&desired, &q),
+            cdr::reference(&[1.0, -0.5], &[0.25, 0.0], &[-2.0, f64::NAN], &[0.25, 0.0])
         );
     }
 }

@@ -27,9 +27,7 @@ def fail(message):
 
 
 def same(a, b, what):
-    """Equal doubles (NaN matches NaN or JSON null)."""
-    if b is None:
-        b = math.nan
+    """Equal doubles (NaN matches NaN)."""
     if not (a == b or (math.isnan(a) and math.isnan(b))):
         fail(f"{what}: mcap {b!r} != csv {a!r}")
 
@@ -48,9 +46,9 @@ expected = {
     "/robot_description": ("cdr", "std_msgs/msg/String", "ros2msg"),
 }
 if with_reference:
-    expected["/armhil/reference"] = ("json", "armhil.Reference", "jsonschema")
+    expected["/armhil/reference"] = ("cdr", "armhil_msgs/msg/Reference", "ros2msg")
 if kind == "hil":
-    expected["/armhil/timing"] = ("json", "armhil.Timing", "jsonschema")
+    expected["/armhil/timing"] = ("cdr", "armhil_msgs/msg/Timing", "ros2msg")
 per_tick = [t for t in expected if t not in ("/armhil/scene", "/robot_description")]
 
 FACTORIES = [Ros2Decoders(), ProtobufDecoders()]
@@ -58,9 +56,7 @@ DECODERS = {}
 
 
 def decode(schema, channel, message):
-    """The message decoded by its schema (JSON topics are parsed where they are checked)."""
-    if channel.message_encoding == "json":
-        return None
+    """The message decoded by its schema."""
     if channel.id not in DECODERS:
         found = (f.decoder_for(channel.message_encoding, schema) for f in FACTORIES)
         DECODERS[channel.id] = next((d for d in found if d is not None), None)
@@ -93,7 +89,7 @@ with open(run_dir / "run.mcap", "rb") as f:
         fail(f"no URDF attachment: {attachments}")
 
     index = {topic: 0 for topic in per_tick}
-    first_json = {}
+    first = {}
     names = None
     events = []
     for schema, channel, message in reader.iter_messages(log_time_order=True):
@@ -102,8 +98,8 @@ with open(run_dir / "run.mcap", "rb") as f:
         if topic == "/armhil/events":
             events.append((message.log_time, decoded.level, decoded.message))
             continue
-        if channel.message_encoding == "json" and topic not in first_json:
-            first_json[topic] = json.loads(message.data)
+        if topic in ("/armhil/reference", "/armhil/timing") and topic not in first:
+            first[topic] = {k: getattr(decoded, k) for k in decoded.__slots__}
         if topic not in index:
             continue
         row = rows[index[topic]]
@@ -132,24 +128,30 @@ with open(run_dir / "run.mcap", "rb") as f:
                 if abs(r.x**2 + r.y**2 + r.z**2 + r.w**2 - 1.0) > 1e-9:
                     fail(f"not a unit quaternion: {r}")
         elif topic == "/armhil/reference":
-            m = json.loads(message.data)
+            m = decoded
+            for name, values in (("q_des", m.q_des), ("qd_des", m.qd_des),
+                                 ("qdd_des", m.qdd_des), ("error", m.error)):
+                if len(values) != dof:
+                    fail(f"t={row['t']}: {len(values)} entries of {name} for {dof} joints")
             for i in range(dof):
-                same(col(f"q{i+1}_des"), m["q_des"][i], f"t={row['t']} q{i+1}_des")
-                same(col(f"qd{i+1}_des"), m["qd_des"][i], f"t={row['t']} qd{i+1}_des")
-                same(col(f"qdd{i+1}_des"), m["qdd_des"][i], f"t={row['t']} qdd{i+1}_des")
-                same(col(f"e{i+1}"), m["error"][i], f"t={row['t']} e{i+1}")
+                same(col(f"q{i+1}_des"), m.q_des[i], f"t={row['t']} q{i+1}_des")
+                same(col(f"qd{i+1}_des"), m.qd_des[i], f"t={row['t']} qd{i+1}_des")
+                same(col(f"qdd{i+1}_des"), m.qdd_des[i], f"t={row['t']} qdd{i+1}_des")
+                same(col(f"e{i+1}"), m.error[i], f"t={row['t']} e{i+1}")
         elif topic == "/armhil/timing":
-            m = json.loads(message.data)
-            same(col("rtt_us"), m["round_trip_us"], f"t={row['t']} rtt_us")
-            if int(row["missed"]) != int(m["missed"]) or int(row["faulted"]) != int(m["faulted"]):
-                fail(f"t={row['t']}: flags {m} vs csv missed {row['missed']} faulted {row['faulted']}")
+            m = decoded
+            same(col("rtt_us"), m.round_trip_us, f"t={row['t']} rtt_us")
+            if int(row["missed"]) != int(m.missed) or int(row["faulted"]) != int(m.faulted):
+                fail(f"t={row['t']}: flags missed {m.missed} faulted {m.faulted} vs csv "
+                     f"missed {row['missed']} faulted {row['faulted']}")
 
 if len(sys.argv) > 3:
     import re
     layout = json.loads(Path(sys.argv[3]).read_text())
     fields = {"/joint_states": {"position": dof, "velocity": dof, "effort": dof}}
-    for topic, m in first_json.items():
-        fields[topic] = {k: (len(v) if isinstance(v, list) else None) for k, v in m.items()}
+    for topic, m in first.items():
+        fields[topic] = {k: (len(v) if isinstance(v, (list, tuple)) else None)
+                         for k, v in m.items()}
     shown = 0
     for panel_id, config in layout["configById"].items():
         for path in config.get("paths", []):
