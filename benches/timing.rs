@@ -900,10 +900,14 @@ fn median_cell(values: &[f64]) -> String {
 /// times, so that a host whose speed drifts from one minute to the next slows every row
 /// alike; each row's ratio to the ceiling is taken within its round.
 fn lockstep_section(out: &Path, seconds: f64, rounds: usize) -> String {
-    let settings: [(&str, Vec<&str>); 5] = [
+    let settings: [(&str, Vec<&str>); 6] = [
         (
-            "events, RT settings (default: both on core 0, taking turns)",
+            "events, RT settings (default: both on core 0 at one priority, yielding the core up to 50 µs for the answer)",
             vec![],
+        ),
+        (
+            "events, RT settings, both on core 0, sleeping at once (--lockstep-spin-us 0)",
+            vec!["--lockstep-spin-us", "0"],
         ),
         (
             "events, RT settings, cores 0/1, each side spins up to 50 µs for its answer (--controller-cpu 1)",

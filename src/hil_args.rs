@@ -39,8 +39,9 @@ pub struct HilArgs {
     /// Spin instead of blocking on events (dedicated cores only).
     #[arg(long)]
     pub busy_poll: bool,
-    /// Override [hil] lockstep_spin_us: in lockstep on two cores, how long each side spins
-    /// for its answer before it sleeps on the event, µs (0: it sleeps at once).
+    /// Override [hil] lockstep_spin_us: in lockstep, how long each side polls for its answer
+    /// before it sleeps on the event, spinning on two cores, yielding the core on one, µs (0:
+    /// it sleeps at once).
     #[arg(long, value_name = "US")]
     pub lockstep_spin_us: Option<u64>,
     /// Apply no real-time settings (no pinning, SCHED_FIFO, mlockall or PM-QoS).

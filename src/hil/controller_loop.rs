@@ -8,6 +8,7 @@ use crate::transport::{self, ControllerEndpoint, PeerState, Wakeup};
 use crate::wire::{self, plant_flags, TorqueSample};
 
 use super::fault_injection::{publish_answer, FaultInjection, Injector};
+use super::yield_backoff::YieldBackoff;
 use super::HilError;
 
 /// What the controller process needs besides its controller.
@@ -89,7 +90,7 @@ pub fn run_controller<const N: usize, C: Controller<N>>(
         "armhil-controller",
         &RtOptions {
             cpu: hil.effective_controller_cpu(),
-            fifo_priority: hil.controller_priority,
+            fifo_priority: hil.effective_controller_priority(),
             lock_memory: hil.lock_memory,
             cpu_dma_latency_zero: hil.cpu_dma_latency,
         },
@@ -98,17 +99,21 @@ pub fn run_controller<const N: usize, C: Controller<N>>(
     let mut last_seq: Option<u64> = None;
     let mut answered = 0u64;
     let mut injector = Injector::new(options.inject);
+    let mut yield_backoff = YieldBackoff::new(hil.waiting());
     loop {
         let timeout_ms = if last_seq.is_none() {
             hil.startup_timeout_ms
         } else {
             hil.plant_timeout_ms
         };
-        let wait = endpoint.wait_state(
-            last_seq,
-            monotonic_ns() + timeout_ms * 1_000_000,
-            hil.waiting(),
-        );
+        let waiting = yield_backoff.next();
+        let began = monotonic_ns();
+        let wait = endpoint.wait_state(last_seq, began + timeout_ms * 1_000_000, waiting);
+        // The first state comes whenever the plant starts: only answers to the loop's own
+        // states tell whether the plant yields back.
+        if wait.sample.is_some() && last_seq.is_some() {
+            yield_backoff.answered(waiting, monotonic_ns().saturating_sub(began));
+        }
         let Some((state, _)) = wait.sample else {
             if let Some(plant) = endpoint.mismatched_plant_joints() {
                 return Err(HilError::Mismatch(wire::WireMismatch::Joints {

@@ -9,6 +9,7 @@ mod fault_injection;
 mod miss_tracker;
 mod plant_loop;
 mod report;
+mod yield_backoff;
 
 pub use controller_loop::{run_controller, ControllerExit, ControllerRunOptions};
 pub use fault_injection::FaultInjection;

@@ -14,6 +14,7 @@ use crate::wire::{self, plant_flags, StateSample, WireMismatch};
 
 use super::miss_tracker::{MissEvent, MissTracker};
 use super::report::{HilReport, LatencySet, StopReason, TickCounters};
+use super::yield_backoff::YieldBackoff;
 use super::HilError;
 
 /// What the plant process needs besides the scenario.
@@ -121,6 +122,9 @@ struct PlantLoop<'a, const N: usize> {
     /// controller computes, not between a torque and the next state. Every way out of the
     /// ticks writes it ([`PlantLoop::write_pending_record`]).
     pending_record: Option<TickRecord<N>>,
+    /// How each lockstep wait goes (the configured yield, unless the controller does not
+    /// yield back: [`YieldBackoff`]).
+    yield_backoff: YieldBackoff,
 }
 
 /// Runs the plant side of a HIL scenario; returns the report (also written to `out_dir`).
@@ -228,6 +232,7 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
             step_us: f64::NAN,
             prepare_ahead: !hil.shares_a_core(),
             pending_record: None,
+            yield_backoff: YieldBackoff::new(hil.waiting()),
         })
     }
 
@@ -479,11 +484,15 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
     fn wait_lockstep(&mut self, k: u64, flags: u32) -> Result<TorqueWait, HilError> {
         let mut total = TorqueWait::default();
         loop {
-            let w = self.endpoint.wait_torque(
-                k,
-                monotonic_ns() + LOCKSTEP_CHECK_NS,
-                self.options.hil.waiting(),
-            );
+            let waiting = self.yield_backoff.next();
+            let began = monotonic_ns();
+            let w = self
+                .endpoint
+                .wait_torque(k, began + LOCKSTEP_CHECK_NS, waiting);
+            if w.sample.is_some() {
+                self.yield_backoff
+                    .answered(waiting, monotonic_ns().saturating_sub(began));
+            }
             total.stale += w.stale;
             total.invalid += w.invalid;
             total.peer_dead |= w.peer_dead;

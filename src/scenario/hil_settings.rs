@@ -55,11 +55,16 @@ pub struct HilConfig {
     /// across two cores, spinning for the answer"). Ignored with busy-polling (two spinning
     /// processes need two cores) and when `--controller-cpu` is given.
     pub lockstep_same_core: bool,
-    /// Lockstep on two cores (`--controller-cpu`): a side spins on its subscriber this long
-    /// before it sleeps on the event, µs (0: it sleeps at once). The answer to a lockstep
-    /// sample usually comes within a few µs (the peer's step or update), so neither side
-    /// pays a cross-core wake-up; a peer slower than this costs the spin and then the
-    /// wake-up. Not used on one core, nor unpinned (`--no-rt`), nor in realtime mode.
+    /// Lockstep: how long a side looks for its answer before it sleeps on the event, µs (0:
+    /// it sleeps at once). The answer to a lockstep sample usually comes within a few µs
+    /// (the peer's step or update), so neither side pays a wake-up; a peer slower than this
+    /// costs the window and then the wake-up.
+    /// - On two cores (`--controller-cpu`) a side spins on its subscriber.
+    /// - On one core (the default) it yields the core between looks, and the controller
+    ///   takes the plant's SCHED_FIFO priority, so that each yield hands the core to the
+    ///   peer (see [`HilConfig::effective_controller_priority`]).
+    ///
+    /// Not used unpinned (`--no-rt`), on one core without SCHED_FIFO, nor in realtime mode.
     pub lockstep_spin_us: u64,
     /// SCHED_FIFO priorities (none: SCHED_OTHER).
     pub plant_priority: Option<i32>,
@@ -92,19 +97,41 @@ impl HilConfig {
         self.plant_cpu.is_some() && self.plant_cpu == self.effective_controller_cpu()
     }
 
-    /// How each side waits for the other's sample: spinning with busy-polling; in lockstep
-    /// on two distinct pinned cores, spinning for `lockstep_spin_us` first; else sleeping at
-    /// once (realtime, one core, unpinned).
+    /// Whether the two sides take turns on one core at one SCHED_FIFO priority, yielding it to
+    /// each other for up to `lockstep_spin_us` before they sleep (lockstep only).
+    fn yields_the_core(&self) -> bool {
+        self.mode == HilMode::Lockstep
+            && !self.busy_poll
+            && self.shares_a_core()
+            && self.plant_priority.is_some()
+            && self.lockstep_spin_us > 0
+    }
+
+    /// The controller's SCHED_FIFO priority for this run: `controller_priority`, or the
+    /// plant's when the two yield one core to each other (a yield hands the core only to a
+    /// thread of the same priority or higher, and a higher one would preempt the plant).
+    pub fn effective_controller_priority(&self) -> Option<i32> {
+        if self.yields_the_core() {
+            self.plant_priority
+        } else {
+            self.controller_priority
+        }
+    }
+
+    /// How each side waits for the other's sample: spinning with busy-polling; in lockstep,
+    /// for `lockstep_spin_us` first, spinning on two distinct pinned cores or yielding one
+    /// core (see `lockstep_spin_us`); else sleeping at once (realtime, unpinned).
     pub fn waiting(&self) -> Waiting {
         let two_cores = self.plant_cpu.is_some()
             && self.effective_controller_cpu().is_some()
             && !self.shares_a_core();
+        let window_ns = self.lockstep_spin_us * 1000;
         if self.busy_poll {
             Waiting::Spin
-        } else if self.mode == HilMode::Lockstep && two_cores && self.lockstep_spin_us > 0 {
-            Waiting::SpinThenSleep {
-                window_ns: self.lockstep_spin_us * 1000,
-            }
+        } else if self.mode == HilMode::Lockstep && two_cores && window_ns > 0 {
+            Waiting::SpinThenSleep { window_ns }
+        } else if self.yields_the_core() {
+            Waiting::YieldThenSleep { window_ns }
         } else {
             Waiting::Sleep
         }
@@ -157,7 +184,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn lockstep_shares_the_plants_core_and_spins_only_on_two() {
+    fn lockstep_shares_the_plants_core_yields_it_there_and_spins_on_two() {
         let realtime = HilConfig::default();
         assert_eq!(realtime.effective_controller_cpu(), Some(1));
         assert_eq!(realtime.waiting(), Waiting::Sleep);
@@ -169,9 +196,22 @@ mod tests {
         assert!(lockstep.shares_a_core());
         assert_eq!(
             lockstep.waiting(),
-            Waiting::Sleep,
-            "a spin would keep the peer off the core"
+            Waiting::YieldThenSleep { window_ns: 50_000 },
+            "a spin would keep the peer off the core: a yield hands it over"
         );
+        assert_eq!(lockstep.effective_controller_priority(), Some(80));
+        assert_eq!(realtime.effective_controller_priority(), Some(70));
+        let one_core_no_yield = HilConfig {
+            lockstep_spin_us: 0,
+            ..lockstep.clone()
+        };
+        assert_eq!(one_core_no_yield.waiting(), Waiting::Sleep);
+        assert_eq!(one_core_no_yield.effective_controller_priority(), Some(70));
+        let one_core_other = HilConfig {
+            plant_priority: None,
+            ..lockstep.clone()
+        };
+        assert_eq!(one_core_other.waiting(), Waiting::Sleep, "no SCHED_FIFO");
         // `--controller-cpu 1`: the user's placement wins, and each side spins for its answer.
         let two_cores = HilConfig {
             lockstep_same_core: false,
@@ -183,6 +223,7 @@ mod tests {
             two_cores.waiting(),
             Waiting::SpinThenSleep { window_ns: 50_000 }
         );
+        assert_eq!(two_cores.effective_controller_priority(), Some(70));
         let no_spin = HilConfig {
             lockstep_spin_us: 0,
             ..two_cores.clone()
@@ -193,7 +234,10 @@ mod tests {
             ..two_cores.clone()
         };
         assert!(placed_on_one.shares_a_core());
-        assert_eq!(placed_on_one.waiting(), Waiting::Sleep);
+        assert_eq!(
+            placed_on_one.waiting(),
+            Waiting::YieldThenSleep { window_ns: 50_000 }
+        );
         for mode in [HilMode::Realtime, HilMode::Lockstep] {
             let spinning = HilConfig {
                 mode,
@@ -212,5 +256,7 @@ mod tests {
             Waiting::Sleep,
             "unpinned, both may share a core"
         );
+        assert_eq!(lockstep.clone().without_rt().waiting(), Waiting::Sleep);
+        assert_eq!(lockstep.without_rt().effective_controller_priority(), None);
     }
 }

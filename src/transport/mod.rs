@@ -295,11 +295,18 @@ pub enum Waiting {
     /// a later one costs the window's CPU time and then the wake-up. For two sides on two
     /// cores only: on one core the spin would keep the peer off it.
     SpinThenSleep { window_ns: u64 },
+    /// Yield the core (`sched_yield`) between looks at the subscriber for up to `window_ns`
+    /// nanoseconds, then sleep on the event. For two sides on one core at one SCHED_FIFO
+    /// priority: each yield hands the core to the peer, which is runnable because it yields
+    /// too, so a turn costs one `sched_yield` and a context switch instead of a futex wake-up
+    /// and a futex wait (the notifier's futex word says nobody sleeps). A peer of a lower
+    /// priority on the same core would not run until the window ends.
+    YieldThenSleep { window_ns: u64 },
     /// Spin until the sample or the deadline (busy-polling: a dedicated core).
     Spin,
 }
 
-/// Waits on `bell` (or spins, as `waiting` says) until `done()` or the absolute time
+/// Waits on `bell` (or spins or yields first, as `waiting` says) until `done()` or the absolute time
 /// `deadline_ns`; returns whether `done()` held and whether a peer-dead event arrived.
 fn wait_until<F: FnMut() -> bool>(
     bell: &Bell,
@@ -308,10 +315,11 @@ fn wait_until<F: FnMut() -> bool>(
     mut done: F,
 ) -> (bool, bool) {
     let mut peer_dead = false;
-    let spin_until = match waiting {
-        Waiting::Sleep => 0,
-        Waiting::SpinThenSleep { window_ns } => monotonic_ns().saturating_add(window_ns),
-        Waiting::Spin => u64::MAX,
+    let (poll_until, yields) = match waiting {
+        Waiting::Sleep => (0, false),
+        Waiting::SpinThenSleep { window_ns } => (monotonic_ns().saturating_add(window_ns), false),
+        Waiting::YieldThenSleep { window_ns } => (monotonic_ns().saturating_add(window_ns), true),
+        Waiting::Spin => (u64::MAX, false),
     };
     loop {
         if done() {
@@ -321,8 +329,12 @@ fn wait_until<F: FnMut() -> bool>(
         if now >= deadline_ns || crate::timing::stop_requested() {
             return (false, peer_dead);
         }
-        if now < spin_until {
-            std::hint::spin_loop();
+        if now < poll_until {
+            if yields {
+                std::thread::yield_now();
+            } else {
+                std::hint::spin_loop();
+            }
             continue;
         }
         peer_dead |= bell.wait(deadline_ns - now);
