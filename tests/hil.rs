@@ -348,9 +348,14 @@ fn kill_and_restart(tag: &str, first_wakeup: &str) {
     // second is controlled (a host stall of the VM may brake a few ticks there too).
     let last_second = &csv.rows[csv.rows.len() - 1000..];
     let controlled = last_second.iter().filter(|r| r[faulted] == 0.0).count();
+    // On failure: where the braked stretches began and ended, and what the plant said.
+    let changes: Vec<usize> = (1..csv.rows.len())
+        .filter(|&k| csv.rows[k][faulted] != csv.rows[k - 1][faulted])
+        .collect();
     assert!(
         controlled > 900,
-        "{controlled} of the last 1000 ticks controlled"
+        "{controlled} of the last 1000 ticks controlled; braked from/to ticks {changes:?}; plant: {}",
+        stderr(&p)
     );
     iso.assert_clean();
 }
