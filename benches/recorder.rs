@@ -3,10 +3,11 @@
 //! - `recorder_row/csv`: one trajectory.csv line (`format_row`);
 //! - `recorder_row/mcap`: one tick of run.mcap (`RunView::tick`: joint state, reference,
 //!   timing, tf tree, zstd level 1), its file recreated every batch;
-//! - `message/*`: the per-tick messages encoded alone. `reference_json` and `timing_json` are
-//!   the same messages as JSON, the encoding of `/armhil/reference` and `/armhil/timing` until
-//!   2026-12-24 (serde_json of the same fields): the baseline of `reference_cdr` and
-//!   `timing_cdr`.
+//! - `message/*`: the per-tick messages encoded alone (`view::reference_message`,
+//!   `view::timing_message`, as `RunView::tick` calls them). `reference_json` and
+//!   `timing_json` are the same messages as JSON, the encoding of `/armhil/reference` and
+//!   `/armhil/timing` until 2026-12-24 (serde_json of the same fields): the baseline of
+//!   `reference_cdr` and `timing_cdr`.
 //!
 //! In lockstep and `armhil sim` a run is not over until its recorder is, and a lockstep run
 //! longer than the recorder's channel (30 s) runs at most at the recorder's rate.
@@ -82,17 +83,10 @@ fn messages(c: &mut Criterion) {
     let rows = paper_rows();
     let row = &rows[rows.len() / 2];
     let desired = row.desired.expect("the paper's scenario has a reference");
-    let error = desired.q - row.q;
+    let error = desired.q - row.q; // the JSON baseline's; reference_message computes its own
     let mut group = c.benchmark_group("message");
     group.bench_function("reference_cdr", |b| {
-        b.iter(|| {
-            armhil::view::reference(
-                black_box(desired.q.as_slice()),
-                desired.qd.as_slice(),
-                desired.qdd.as_slice(),
-                error.as_slice(),
-            )
-        })
+        b.iter(|| armhil::view::reference_message(black_box(&desired), &row.q))
     });
     group.bench_function("reference_json", |b| {
         #[derive(serde::Serialize)]
@@ -114,18 +108,7 @@ fn messages(c: &mut Criterion) {
     });
     let t = black_box(TIMING);
     group.bench_function("timing_cdr", |b| {
-        b.iter(|| {
-            armhil::view::timing(
-                [
-                    t.round_trip_us,
-                    t.wake_lateness_us,
-                    t.controller_compute_us,
-                    t.plant_step_us,
-                ],
-                t.missed,
-                t.faulted,
-            )
-        })
+        b.iter(|| armhil::view::timing_message(black_box(&t)))
     });
     group.bench_function("timing_json", |b| {
         #[derive(serde::Serialize)]

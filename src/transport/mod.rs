@@ -306,8 +306,9 @@ pub enum Waiting {
     Spin,
 }
 
-/// Waits on `bell` (or spins or yields first, as `waiting` says) until `done()` or the absolute time
-/// `deadline_ns`; returns whether `done()` held and whether a peer-dead event arrived.
+/// Waits on `bell` (spinning or yielding first, as `waiting` says) until `done()` or the
+/// absolute time `deadline_ns`; returns whether `done()` held and whether a peer-dead event
+/// arrived.
 fn wait_until<F: FnMut() -> bool>(
     bell: &Bell,
     deadline_ns: u64,

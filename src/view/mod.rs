@@ -23,10 +23,7 @@ use crate::dynamics::JointVector;
 use crate::model::RobotModel;
 use crate::record::Row;
 
-pub use cdr::{
-    joint_state, reference, string_message, timing, JOINT_STATE_SCHEMA, REFERENCE_SCHEMA,
-    STRING_SCHEMA, TIMING_SCHEMA,
-};
+pub use cdr::{joint_state, string_message, JOINT_STATE_SCHEMA, STRING_SCHEMA};
 pub use channels::topic;
 pub use live::{LiveOptions, LiveServer, DEFAULT_LIVE_ADDR};
 pub use scene::{link_frame, ArmFrames, BASE_FRAME, TOOL_FRAME};
@@ -263,7 +260,7 @@ struct TickMessages<'a> {
 }
 
 /// `/armhil/reference`: the desired trajectory at t and `e = q_des - q` (as trajectory.csv).
-fn reference_message<const N: usize>(d: &TrajectorySample<N>, q: &JointVector<N>) -> Vec<u8> {
+pub fn reference_message<const N: usize>(d: &TrajectorySample<N>, q: &JointVector<N>) -> Vec<u8> {
     let error = d.q - q;
     cdr::reference(
         d.q.as_slice(),
@@ -274,7 +271,7 @@ fn reference_message<const N: usize>(d: &TrajectorySample<N>, q: &JointVector<N>
 }
 
 /// `/armhil/timing`, in the schema's field order (NaN stays NaN: not measured).
-fn timing_message(x: &TickTiming) -> Vec<u8> {
+pub fn timing_message(x: &TickTiming) -> Vec<u8> {
     cdr::timing(
         [
             x.round_trip_us,
