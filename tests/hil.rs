@@ -297,6 +297,16 @@ fn a_stock_wakeup_controller_that_dies_is_followed_by_a_futex_one() {
     kill_and_restart("killstock", "stock");
 }
 
+/// The states a controller says it answered ("... answered N states"), 0 if it did not say.
+fn answered_states(controller_stderr: &str) -> u64 {
+    controller_stderr
+        .split("answered ")
+        .nth(1)
+        .and_then(|rest| rest.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(0)
+}
+
 /// A first controller (wake-ups `first_wakeup`) dies at tick 800, a second one (futex)
 /// takes over: the plant brakes in between and tracks again after.
 fn kill_and_restart(tag: &str, first_wakeup: &str) {
@@ -344,19 +354,32 @@ fn kill_and_restart(tag: &str, first_wakeup: &str) {
             assert_eq!(pair[1][qd1], 0.0, "braked joint moved (row {})", k + 1);
         }
     }
-    // After the restart it tracks again: the braked stretch ends, and most of the last
-    // second is controlled (a host stall of the VM may brake a few ticks there too).
-    let last_second = &csv.rows[csv.rows.len() - 1000..];
-    let controlled = last_second.iter().filter(|r| r[faulted] == 0.0).count();
+    // After the restart it tracks again: from the second controller's first answer on, the
+    // plant is controlled (a host stall of the VM may brake a few ticks there too). When that
+    // controller comes up is the host's business (a loaded machine starts a process slowly):
+    // the plant must follow its answers, for as many ticks as it gave them.
+    let answered = answered_states(&stderr(&s));
+    let resumed_at = (1..csv.rows.len())
+        .find(|&k| csv.rows[k - 1][faulted] == 1.0 && csv.rows[k][faulted] == 0.0);
+    let controlled = resumed_at.map_or(0, |r| {
+        csv.rows[r..]
+            .iter()
+            .filter(|row| row[faulted] == 0.0)
+            .count()
+    });
     // On failure: where the braked stretches began and ended, and what the plant said.
     let changes: Vec<usize> = (1..csv.rows.len())
         .filter(|&k| csv.rows[k][faulted] != csv.rows[k - 1][faulted])
         .collect();
-    assert!(
-        controlled > 900,
-        "{controlled} of the last 1000 ticks controlled; braked from/to ticks {changes:?}; plant: {}",
+    let context = format!(
+        "the second controller answered {answered} states; {controlled} ticks controlled from the first resume at row {resumed_at:?}; braked from/to rows {changes:?}; plant: {}",
         stderr(&p)
     );
+    assert!(
+        answered >= 500,
+        "the second controller came up too late to judge: {context}"
+    );
+    assert!(controlled + 100 >= answered as usize, "{context}");
     iso.assert_clean();
 }
 
