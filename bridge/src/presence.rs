@@ -11,14 +11,17 @@
 use std::time::{Duration, Instant};
 
 use armhil::timing::stop_requested;
-use armhil::transport::{hold_presence, peer_state, PeerState, Presence};
+use armhil::transport::{hold_presence, peer_process, PeerState, Presence};
 use armhil::wire::ABI_VERSION;
 use zenoh::Wait;
 
 use crate::link::{self, SampleQueue};
 
-/// How often the local peer is looked up and told (a node-list scan takes 0.2 to 2.5 ms).
+/// How often the local peer is looked up and told.
 const PERIOD: Duration = Duration::from_millis(100);
+/// How long a running process stands in for its node between two scans of the node list
+/// (0.2 to 2.5 ms and about 6 600 allocations each, as each node's details are read).
+const SCAN_PERIOD: Duration = Duration::from_secs(1);
 
 /// A presence message: the sender's wire ABI (u32, little-endian) and whether its peer is
 /// alive (1) or not (0).
@@ -31,6 +34,64 @@ fn message(alive: bool) -> [u8; 5] {
 fn parse(bytes: &[u8]) -> Option<(u32, bool)> {
     let abi = u32::from_le_bytes(bytes.get(..4)?.try_into().ok()?);
     Some((abi, *bytes.get(4)? == 1))
+}
+
+/// A process, told apart from a later one that reuses its id by its start time.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct ProcessIdentity {
+    pid: u32,
+    /// Field 22 of `/proc/<pid>/stat`: clock ticks after boot.
+    start_ticks: u64,
+}
+
+impl ProcessIdentity {
+    /// The process `pid` as it is now, if it exists and has not exited (a zombie, `Z`, or a
+    /// dead task, `X`, has).
+    fn of(pid: u32) -> Option<Self> {
+        let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+        // The command name, field 2, is in parentheses and may hold spaces or parentheses.
+        let mut fields = stat.get(stat.rfind(')')? + 2..)?.split(' ');
+        let state = fields.next()?;
+        let start_ticks = fields.nth(18)?.parse().ok()?;
+        (state != "Z" && state != "X").then_some(Self { pid, start_ticks })
+    }
+
+    /// Whether this process still runs.
+    fn runs(&self) -> bool {
+        Self::of(self.pid) == Some(*self)
+    }
+}
+
+/// The local peer's liveness: a scan of the node list finds its node; while the node's
+/// process runs, that stands for the node, with a scan again after [`SCAN_PERIOD`] (a peer
+/// that dropped its node and lives on is seen gone then). Every check of a peer not alive
+/// scans.
+struct LocalPeer {
+    process: Option<ProcessIdentity>,
+    scanned: Instant,
+}
+
+impl LocalPeer {
+    fn new() -> Self {
+        Self {
+            process: None,
+            scanned: Instant::now(),
+        }
+    }
+
+    fn alive(&mut self, domain: &str, name: &str) -> bool {
+        if let Some(process) = self.process {
+            if self.scanned.elapsed() < SCAN_PERIOD && process.runs() {
+                return true;
+            }
+        }
+        let (state, pid) = peer_process(domain, name);
+        self.scanned = Instant::now();
+        self.process = pid
+            .filter(|_| state == PeerState::Alive)
+            .and_then(ProcessIdentity::of);
+        state == PeerState::Alive
+    }
 }
 
 /// What one side watches and mirrors.
@@ -54,12 +115,13 @@ pub fn run(roles: &Roles, publisher: &zenoh::pubsub::Publisher<'static>, queue: 
         );
     }
     let mut mirror: Option<Presence> = None;
+    let mut local_peer = LocalPeer::new();
     let mut local_alive = None;
     let mut abi_warned = false;
     let mut last_sent = Instant::now() - PERIOD;
     while !stop_requested() {
         if last_sent.elapsed() >= PERIOD {
-            let alive = peer_state(&roles.domain, &roles.local_peer) == PeerState::Alive;
+            let alive = local_peer.alive(&roles.domain, &roles.local_peer);
             if local_alive != Some(alive) {
                 let word = if alive { "up" } else { "not running" };
                 eprintln!("armhil-bridge: local {} is {word}", roles.local_peer);
@@ -107,5 +169,38 @@ mod tests {
         assert_eq!(parse(&message(false)), Some((ABI_VERSION, false)));
         assert_eq!(parse(&[1, 0, 0, 0, 1]), Some((1, true)));
         assert_eq!(parse(&[2, 0, 0]), None);
+    }
+
+    #[test]
+    fn a_process_runs_until_it_exits_even_unreaped() {
+        let me = ProcessIdentity::of(std::process::id()).expect("this process");
+        assert!(me.runs());
+        let same_id_later = ProcessIdentity {
+            start_ticks: me.start_ticks + 1,
+            ..me
+        };
+        assert!(!same_id_later.runs(), "another process under the same id");
+        let mut child = std::process::Command::new("sleep")
+            .arg("30")
+            .spawn()
+            .unwrap();
+        let identity = ProcessIdentity::of(child.id()).expect("the child");
+        assert!(identity.runs());
+        // SAFETY: signalling our own child.
+        unsafe { libc::kill(child.id() as i32, libc::SIGKILL) };
+        let gone = Instant::now();
+        while identity.runs() {
+            assert!(
+                gone.elapsed() < Duration::from_secs(10),
+                "a killed child still runs"
+            );
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        assert!(
+            ProcessIdentity::of(child.id()).is_none(),
+            "a zombie has exited"
+        );
+        child.wait().unwrap();
+        assert!(!identity.runs());
     }
 }

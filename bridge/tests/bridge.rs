@@ -550,6 +550,35 @@ fn the_death_of_either_peer_is_seen_on_the_other_host() {
     bridges.stop();
 }
 
+/// A peer that drops its node and lives on (a C or Python client that closed its connection
+/// and goes on with other work) is seen gone on the other host: its running process stands
+/// for its node only until the bridge's next scan of the node list, a second at most.
+#[test]
+fn a_peer_that_closes_and_lives_on_is_seen_gone_on_the_other_host() {
+    use armhil::transport::{hold_presence, peer_state, PeerState};
+    let hosts = Hosts::new("closes");
+    let bridges = hosts.bridges();
+    let name = armhil::wire::controller_node_name(&hosts.prefix);
+    let mirrored_as = |want: PeerState| {
+        let began = Instant::now();
+        while peer_state(&hosts.plant_domain, &name) != want {
+            assert!(
+                began.elapsed() < Duration::from_secs(20),
+                "{name} is not {want:?} on the plant's host after 20 s"
+            );
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        began.elapsed()
+    };
+    // This test process is the controller's host's peer: it holds the controller's node.
+    let node = hold_presence(&hosts.controller_domain, &name).unwrap();
+    mirrored_as(PeerState::Alive);
+    drop(node);
+    let seen_gone = mirrored_as(PeerState::Absent);
+    eprintln!("the closed peer was seen gone after {seen_gone:?}");
+    bridges.stop();
+}
+
 /// A v1 torque sample: 6 joints, 80 bytes, the old type name.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, ZeroCopySend)]

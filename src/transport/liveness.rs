@@ -15,26 +15,40 @@ pub enum PeerState {
 
 /// The state of the node called `name` in `domain` (the best of several with that name).
 pub fn peer_state(domain: &str, name: &str) -> PeerState {
+    peer_process(domain, name).0
+}
+
+/// The state of the node called `name` in `domain` (the best of several with that name)
+/// and, when it is alive, the id of its process.
+pub fn peer_process(domain: &str, name: &str) -> (PeerState, Option<u32>) {
     let Ok(config) = super::domain_config(domain) else {
-        return PeerState::Absent;
+        return (PeerState::Absent, None);
     };
-    let mut state = PeerState::Absent;
+    let mut found = (PeerState::Absent, None);
     let _ = Node::<ipc::Service>::list(&config, |node| {
-        let (details, alive) = match &node {
-            NodeState::Alive(view) => (view.details().clone(), true),
-            NodeState::Dead(view) => (view.details().clone(), false),
-            _ => (None, false),
+        let (view, alive): (&dyn NodeView, bool) = match &node {
+            NodeState::Alive(view) => (view, true),
+            NodeState::Dead(view) => (view, false),
+            _ => return CallbackProgression::Continue,
         };
-        if details.is_some_and(|d| d.name().as_str() == name) {
+        if view
+            .details()
+            .as_ref()
+            .is_some_and(|d| d.name().as_str() == name)
+        {
             if alive {
-                state = PeerState::Alive;
+                let pid = view.id().pid::<ipc::Service>().ok();
+                found = (
+                    PeerState::Alive,
+                    pid.and_then(|p| u32::try_from(p.value()).ok()),
+                );
                 return CallbackProgression::Stop;
             }
-            state = PeerState::Dead;
+            found.0 = PeerState::Dead;
         }
         CallbackProgression::Continue
     });
-    state
+    found
 }
 
 /// Who holds `prefix` in `domain`: the alive armhil nodes of the prefix, as

@@ -23,7 +23,7 @@ pub use domain::{
     DOMAIN_ENV,
 };
 pub use futex_event::futex;
-pub use liveness::{cleanup_dead_nodes, peer_state, prefix_holders, PeerState};
+pub use liveness::{cleanup_dead_nodes, peer_process, peer_state, prefix_holders, PeerState};
 pub use relay::{
     hold_presence, inbound_states, inbound_torques, outbound_states, outbound_torques, Inbound,
     Outbound, Presence,
