@@ -20,7 +20,7 @@ use crate::link::{self, SampleQueue};
 /// How often the local peer is looked up and told.
 const PERIOD: Duration = Duration::from_millis(100);
 /// How long a running process stands in for its node between two scans of the node list
-/// (0.2 to 2.5 ms and about 6 600 allocations each, as each node's details are read).
+/// (0.2 to 2.5 ms and thousands of allocations each: every node's details are read).
 const SCAN_PERIOD: Duration = Duration::from_secs(1);
 
 /// A presence message: the sender's wire ABI (u32, little-endian) and whether its peer is
@@ -198,7 +198,7 @@ mod tests {
         }
         assert!(
             ProcessIdentity::of(child.id()).is_none(),
-            "a zombie has exited"
+            "a zombie counts as exited"
         );
         child.wait().unwrap();
         assert!(!identity.runs());
