@@ -112,7 +112,7 @@ pub fn run_controller<const N: usize, C: Controller<N>>(
         // The first state comes whenever the plant starts: only answers to the loop's own
         // states tell whether the plant yields back.
         if wait.sample.is_some() && last_seq.is_some() {
-            yield_backoff.answered(waiting, monotonic_ns().saturating_sub(began));
+            yield_backoff.answered_since(waiting, began);
         }
         let Some((state, _)) = wait.sample else {
             if let Some(plant) = endpoint.mismatched_plant_joints() {

@@ -490,8 +490,7 @@ impl<'a, const N: usize> PlantLoop<'a, N> {
                 .endpoint
                 .wait_torque(k, began + LOCKSTEP_CHECK_NS, waiting);
             if w.sample.is_some() {
-                self.yield_backoff
-                    .answered(waiting, monotonic_ns().saturating_sub(began));
+                self.yield_backoff.answered_since(waiting, began);
             }
             total.stale += w.stale;
             total.invalid += w.invalid;

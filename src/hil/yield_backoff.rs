@@ -9,6 +9,7 @@
 //! yielding for [`SLEEP_TICKS`] ticks, then it tries again. One late answer does not: the
 //! plant's status line, once a simulated second, or a page fault can delay one turn.
 
+use crate::timing::monotonic_ns;
 use crate::transport::Waiting;
 
 /// Ticks a lockstep side sleeps at once after yields its peer did not answer.
@@ -42,6 +43,15 @@ impl YieldBackoff {
             return Waiting::Sleep;
         }
         self.configured
+    }
+
+    /// An answer to a wait that went as `used` and began at `began_ns` (monotonic) arrived
+    /// now: [`YieldBackoff::answered`] with the time waited, read only for a yield (the other
+    /// ways of waiting pay no clock read for it).
+    pub fn answered_since(&mut self, used: Waiting, began_ns: u64) {
+        if matches!(used, Waiting::YieldThenSleep { .. }) {
+            self.answered(used, monotonic_ns().saturating_sub(began_ns));
+        }
     }
 
     /// The answer to a wait that went as `used` came `waited_ns` after the wait began: past a
@@ -95,6 +105,11 @@ mod tests {
             backoff.answered(used, 80_000);
         }
         assert_eq!(backoff.next(), YIELD, "tried again after SLEEP_TICKS");
+        // Timed from a start long past, each answer is late.
+        for _ in 0..LATE_IN_A_ROW {
+            backoff.answered_since(YIELD, 0);
+        }
+        assert_eq!(backoff.next(), Waiting::Sleep);
     }
 
     #[test]
@@ -106,6 +121,7 @@ mod tests {
         ] {
             let mut backoff = YieldBackoff::new(waiting);
             backoff.answered(waiting, 10_000_000);
+            backoff.answered_since(waiting, 0);
             assert_eq!(backoff.next(), waiting);
         }
     }
