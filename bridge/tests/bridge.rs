@@ -245,9 +245,17 @@ fn latency<'a>(report: &'a Value, name: &str) -> &'a Value {
 /// Runs `armhil sim` of the default scenario and asserts that the plant's recording holds its
 /// rows bit for bit.
 fn assert_bit_identical_to_sim(hosts: &Hosts, run: &str) {
+    assert_bit_identical_to_sim_of(hosts, run, &[]);
+}
+
+/// Runs `armhil sim` with `scenario_args` (a scenario file and overrides; the default
+/// scenario when empty) and asserts that the plant's recording holds its rows bit for bit.
+fn assert_bit_identical_to_sim_of(hosts: &Hosts, run: &str, scenario_args: &[&str]) {
     let sim_dir = hosts.out.join(format!("sim-{run}"));
     let out = Command::new(bin("armhil"))
-        .args(["sim", "--no-plots", "--out"])
+        .arg("sim")
+        .args(scenario_args)
+        .args(["--no-plots", "--out"])
         .arg(&sim_dir)
         .output()
         .unwrap();
@@ -286,6 +294,35 @@ fn lockstep_through_two_bridges_is_bit_identical_to_the_offline_run() {
     );
     assert_eq!(summary["in"]["malformed"], 0);
     assert!(controller_side.contains("far armhil-plant.bridge-lockstep is up"));
+}
+
+/// The bridges carry any arm: the Panda (7 joints, wire v2) in lockstep through them is its
+/// offline run, bit for bit.
+#[test]
+fn a_seven_joint_arm_through_two_bridges_is_its_offline_run() {
+    let hosts = Hosts::new("panda");
+    let bridges = hosts.bridges();
+    let panda = repo().join("configs/scenarios/panda_ctc_friction.toml");
+    let panda = panda.to_str().unwrap();
+    let args = [panda, "--mode", "lockstep", "--duration", "1"];
+    let plant = hosts.plant(&args);
+    let controller = hosts.controller(&args);
+    let c = finish(controller, LIMIT);
+    let p = finish(plant, LIMIT);
+    assert!(p.status.success(), "plant: {}", stderr(&p));
+    assert!(c.status.success(), "controller: {}", stderr(&c));
+    assert_bit_identical_to_sim_of(&hosts, "run", &[panda, "--duration", "1"]);
+    let csv = trajectory_csv::read_trajectory_csv(&hosts.out.join("run/trajectory.csv")).unwrap();
+    assert!(csv.column("tau7").is_some() && csv.column("q8").is_none());
+    let report = hosts.report();
+    assert_eq!(report["answered"], 1001, "{report}");
+    assert_eq!(report["invalid_torques"], 0, "{report}");
+    bridges.stop();
+    let summary: Value = serde_json::from_str(
+        &std::fs::read_to_string(hosts.out.join("plant-bridge.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(summary["in"]["malformed"], 0, "{summary}");
 }
 
 /// The repository's root (examples, include, python).
