@@ -122,7 +122,7 @@ impl Hosts {
             .args(["--side", side, "--domain", domain, "--prefix", &self.prefix])
             .args([how, &self.endpoint()])
             .args(["--progress-s", "0", "--summary-json"])
-            .arg(self.out.join(format!("{name}-bridge.json")))
+            .arg(self.summary_path(name))
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
             .spawn()
@@ -162,6 +162,16 @@ impl Hosts {
             .spawn()
             .map(|child| self.started(child))
             .unwrap()
+    }
+
+    /// Where the bridge called `name` ("plant", "controller") writes its summary on exit.
+    fn summary_path(&self, name: &str) -> PathBuf {
+        self.out.join(format!("{name}-bridge.json"))
+    }
+
+    /// The summary of the bridge called `name`, once it has stopped.
+    fn bridge_summary(&self, name: &str) -> Value {
+        serde_json::from_str(&std::fs::read_to_string(self.summary_path(name)).unwrap()).unwrap()
     }
 
     fn report(&self) -> Value {
@@ -242,15 +252,9 @@ fn latency<'a>(report: &'a Value, name: &str) -> &'a Value {
         .unwrap_or_else(|| panic!("no {name} row in {report}"))
 }
 
-/// Runs `armhil sim` of the default scenario and asserts that the plant's recording holds its
-/// rows bit for bit.
-fn assert_bit_identical_to_sim(hosts: &Hosts, run: &str) {
-    assert_bit_identical_to_sim_of(hosts, run, &[]);
-}
-
 /// Runs `armhil sim` with `scenario_args` (a scenario file and overrides; the default
 /// scenario when empty) and asserts that the plant's recording holds its rows bit for bit.
-fn assert_bit_identical_to_sim_of(hosts: &Hosts, run: &str, scenario_args: &[&str]) {
+fn assert_bit_identical_to_sim(hosts: &Hosts, run: &str, scenario_args: &[&str]) {
     let sim_dir = hosts.out.join(format!("sim-{run}"));
     let out = Command::new(bin("armhil"))
         .arg("sim")
@@ -275,7 +279,7 @@ fn lockstep_through_two_bridges_is_bit_identical_to_the_offline_run() {
     let p = finish(plant, LIMIT);
     assert!(p.status.success(), "plant: {}", stderr(&p));
     assert!(c.status.success(), "controller: {}", stderr(&c));
-    assert_bit_identical_to_sim(&hosts, "run");
+    assert_bit_identical_to_sim(&hosts, "run", &[]);
     let report = hosts.report();
     assert_eq!(report["mode"], "lockstep");
     assert_eq!(report["invalid_torques"], 0, "{report}");
@@ -284,10 +288,7 @@ fn lockstep_through_two_bridges_is_bit_identical_to_the_offline_run() {
     assert_eq!(latency(&report, "bridge_remote")["count"], answered);
     let (plant_side, controller_side) = bridges.stop();
     assert!(plant_side.contains("link up"), "{plant_side}");
-    let summary: Value = serde_json::from_str(
-        &std::fs::read_to_string(hosts.out.join("plant-bridge.json")).unwrap(),
-    )
-    .unwrap();
+    let summary = hosts.bridge_summary("plant");
     assert!(
         summary["in"]["relayed"].as_u64().unwrap() >= answered,
         "{summary}"
@@ -311,17 +312,14 @@ fn a_seven_joint_arm_through_two_bridges_is_its_offline_run() {
     let p = finish(plant, LIMIT);
     assert!(p.status.success(), "plant: {}", stderr(&p));
     assert!(c.status.success(), "controller: {}", stderr(&c));
-    assert_bit_identical_to_sim_of(&hosts, "run", &[panda, "--duration", "1"]);
+    assert_bit_identical_to_sim(&hosts, "run", &[panda, "--duration", "1"]);
     let csv = trajectory_csv::read_trajectory_csv(&hosts.out.join("run/trajectory.csv")).unwrap();
     assert!(csv.column("tau7").is_some() && csv.column("q8").is_none());
     let report = hosts.report();
     assert_eq!(report["answered"], 1001, "{report}");
     assert_eq!(report["invalid_torques"], 0, "{report}");
     bridges.stop();
-    let summary: Value = serde_json::from_str(
-        &std::fs::read_to_string(hosts.out.join("plant-bridge.json")).unwrap(),
-    )
-    .unwrap();
+    let summary = hosts.bridge_summary("plant");
     assert_eq!(summary["in"]["malformed"], 0, "{summary}");
 }
 
@@ -358,7 +356,7 @@ fn the_c_and_python_examples_drive_the_plant_through_the_bridges() {
         let p = finish(plant, LIMIT);
         assert!(p.status.success(), "{run}: plant: {}", stderr(&p));
         assert!(c.status.success(), "{run}: client: {}", stderr(&c));
-        assert_bit_identical_to_sim(&hosts, run);
+        assert_bit_identical_to_sim(&hosts, run, &[]);
     }
     bridges.stop();
 }
